@@ -1,0 +1,222 @@
+//! Observer and controller parameters, initial states, and their validation.
+
+use core::fmt;
+
+/// Every constant of the observer (Theorem 1) and the controller (Theorem 2).
+///
+/// Construct it with the field names of the paper and call [`Params::validate`] (the
+/// [`crate::Controller`] constructor does so); values that could never give a defined control law
+/// are rejected with a [`ParamError`] naming the field. Whether the theorems' *sufficient
+/// conditions* hold is a separate question answered by [`crate::condition_report`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Params {
+    /// ε: width of the dead zones of x̄1 (eq. 28), e1 (eq. 61) and e2 (eq. 82). Must be > 0.
+    pub eps: f64,
+    /// k_o: observer gain on f_v1 in g_1 (eq. 48). Must be > 0.
+    pub k_o: f64,
+    /// a_2: observer pole of x̂2 (eqs. 7b, 8b). Must be > 0.
+    pub a_2: f64,
+    /// γ_a: first diagonal entry of Γ in the update law (eq. 54). Must be > 0.
+    pub gamma_a: f64,
+    /// γ_b: second diagonal entry of Γ in the update law (eq. 54). Must be > 0.
+    pub gamma_b: f64,
+    /// k_c1: gain on e1 in T_1 (eq. 67). Must be > 0.
+    pub k_c1: f64,
+    /// k_c2: gain on e2 in the control law (eq. 85). Must be > 0.
+    pub k_c2: f64,
+    /// τ_T1: time constant of the T_1 filter (eq. 76). Must be > 0.
+    pub tau_t1: f64,
+    /// k_f: robustness term added to T_1 (eq. 67). Must be > 0.
+    pub k_f: f64,
+    /// a_m: pole of the reference model `y_d = (a_m/(p+a_m))² r`. Must be > 0.
+    pub a_m: f64,
+    /// b_m: known value of the control gain b (eq. 7b, 85). Must be finite and non-zero.
+    pub b_m: f64,
+    /// u_min: lower input limit (eq. 2).
+    pub u_min: f64,
+    /// u_max: upper input limit (eq. 2). Must exceed `u_min`.
+    pub u_max: f64,
+    /// Smallest value of `−f_1a` the law divides by in T_1 (eq. 67). The design needs `−f_1a`
+    /// positive and away from zero; where the supplied `−f_1a` is below this floor, the floor is
+    /// used instead and the output is flagged. Must be > 0.
+    pub f1a_floor: f64,
+}
+
+/// Initial values of every observer and controller state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InitialState {
+    /// x̂1(t0), eq. (7a).
+    pub x1_hat: f64,
+    /// x̂2(t0), eq. (7b).
+    pub x2_hat: f64,
+    /// θ̂(t0) = [θ̂1, θ̂2], eq. (54).
+    pub theta_hat: [f64; 2],
+    /// T_1f(t0), eq. (76). Must be ≥ 0 so that `sgn(x_2df) = −sgn(e1)` (Remark 5).
+    pub t1f: f64,
+    /// State of the first reference-model filter `a_m/(p+a_m) r`.
+    pub z1: f64,
+    /// y_d(t0): state of the second reference-model filter.
+    pub y_d: f64,
+}
+
+/// Why a parameter or initial state was rejected.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ParamErrorKind {
+    /// The value is NaN or infinite.
+    NotFinite,
+    /// The value must be strictly positive.
+    NotPositive,
+    /// The value must be zero or positive.
+    Negative,
+    /// The value must be non-zero.
+    Zero,
+    /// `u_min` must be strictly below `u_max` (the value of `u_max` is carried).
+    NotBelowUpperLimit {
+        /// The upper limit it was compared with.
+        u_max: f64,
+    },
+    /// The value lies outside `[u_min, u_max]`.
+    OutsideLimits {
+        /// Lower input limit.
+        u_min: f64,
+        /// Upper input limit.
+        u_max: f64,
+    },
+}
+
+/// A rejected parameter: which field, its value, and why.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParamError {
+    /// Name of the field, as in [`Params`] or [`InitialState`].
+    pub field: &'static str,
+    /// The offending value.
+    pub value: f64,
+    /// What is wrong with it.
+    pub kind: ParamErrorKind,
+}
+
+impl fmt::Display for ParamError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "invalid `{}` = {}: ", self.field, self.value)?;
+        match self.kind {
+            ParamErrorKind::NotFinite => write!(f, "must be a finite number"),
+            ParamErrorKind::NotPositive => write!(f, "must be > 0"),
+            ParamErrorKind::Negative => write!(f, "must be >= 0"),
+            ParamErrorKind::Zero => write!(f, "must be non-zero"),
+            ParamErrorKind::NotBelowUpperLimit { u_max } => {
+                write!(f, "must be below u_max = {u_max}")
+            }
+            ParamErrorKind::OutsideLimits { u_min, u_max } => {
+                write!(f, "must lie in [u_min, u_max] = [{u_min}, {u_max}]")
+            }
+        }
+    }
+}
+
+impl core::error::Error for ParamError {}
+
+fn finite(field: &'static str, value: f64) -> Result<f64, ParamError> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(ParamError {
+            field,
+            value,
+            kind: ParamErrorKind::NotFinite,
+        })
+    }
+}
+
+fn positive(field: &'static str, value: f64) -> Result<(), ParamError> {
+    if finite(field, value)? > 0.0 {
+        Ok(())
+    } else {
+        Err(ParamError {
+            field,
+            value,
+            kind: ParamErrorKind::NotPositive,
+        })
+    }
+}
+
+impl Params {
+    /// Checks every field; the first offending one is returned.
+    ///
+    /// # Errors
+    /// A [`ParamError`] naming the field when a value is non-finite, a gain, rate, width or time
+    /// constant is not positive, `b_m = 0`, or `u_min ≥ u_max`.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        positive("eps", self.eps)?;
+        positive("k_o", self.k_o)?;
+        positive("a_2", self.a_2)?;
+        positive("gamma_a", self.gamma_a)?;
+        positive("gamma_b", self.gamma_b)?;
+        positive("k_c1", self.k_c1)?;
+        positive("k_c2", self.k_c2)?;
+        positive("tau_t1", self.tau_t1)?;
+        positive("k_f", self.k_f)?;
+        positive("a_m", self.a_m)?;
+        if finite("b_m", self.b_m)? == 0.0 {
+            return Err(ParamError {
+                field: "b_m",
+                value: self.b_m,
+                kind: ParamErrorKind::Zero,
+            });
+        }
+        finite("u_min", self.u_min)?;
+        finite("u_max", self.u_max)?;
+        if self.u_min >= self.u_max {
+            return Err(ParamError {
+                field: "u_min",
+                value: self.u_min,
+                kind: ParamErrorKind::NotBelowUpperLimit { u_max: self.u_max },
+            });
+        }
+        positive("f1a_floor", self.f1a_floor)?;
+        Ok(())
+    }
+
+    /// Checks that a value is a usable input within `[u_min, u_max]` (used for manual outputs
+    /// and the fault fallback).
+    ///
+    /// # Errors
+    /// [`ParamErrorKind::NotFinite`] or [`ParamErrorKind::OutsideLimits`] under `field`.
+    pub fn check_input(&self, field: &'static str, u: f64) -> Result<f64, ParamError> {
+        finite(field, u)?;
+        if u < self.u_min || u > self.u_max {
+            return Err(ParamError {
+                field,
+                value: u,
+                kind: ParamErrorKind::OutsideLimits {
+                    u_min: self.u_min,
+                    u_max: self.u_max,
+                },
+            });
+        }
+        Ok(u)
+    }
+}
+
+impl InitialState {
+    /// Checks that every initial state is finite and `t1f ≥ 0`.
+    ///
+    /// # Errors
+    /// A [`ParamError`] naming the field (`x1_hat`, `x2_hat`, `theta_hat[0]`, `theta_hat[1]`,
+    /// `t1f`, `z1`, `y_d`).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        finite("x1_hat", self.x1_hat)?;
+        finite("x2_hat", self.x2_hat)?;
+        finite("theta_hat[0]", self.theta_hat[0])?;
+        finite("theta_hat[1]", self.theta_hat[1])?;
+        if finite("t1f", self.t1f)? < 0.0 {
+            return Err(ParamError {
+                field: "t1f",
+                value: self.t1f,
+                kind: ParamErrorKind::Negative,
+            });
+        }
+        finite("z1", self.z1)?;
+        finite("y_d", self.y_d)?;
+        Ok(())
+    }
+}

@@ -1,0 +1,425 @@
+//! The sampled-data face: [`Controller::step`] for deployment at a fixed or varying sample time.
+//!
+//! # What one step does
+//! A call `step(x1_k, r_k, known_k, dt)` at sample time `t_k` (with `dt = t_k − t_{k−1}`):
+//! 1. advances every observer and controller state from `t_{k−1}` to `t_k` under the input that
+//!    was actually applied over that interval (the previous output, held: zero-order hold), the
+//!    command `r_{k−1}` held, and the measurement and known terms interpolated linearly between
+//!    the two samples;
+//! 2. evaluates the control law at `t_k` and returns `u_k`, to be held until the next call.
+//!
+//! The first call defines `t0`: the states given at construction are the states at that sample,
+//! its `dt` is not used.
+//!
+//! # Integration and accuracy
+//! The reference model is advanced exactly ([`ReferenceModel::advance_exact`]). The other five
+//! states use the exponential integrator of [`crate::expint`] with linear parts `λ = 1/τ_T1` for
+//! T_1f, `a_2` for x̂2 and an upper bound of the x̂1 rate ([`ObserverState::x1_rate_bound`]) for
+//! x̂1, so the step is stable for any `dt`, however far above τ_T1. With the applied input held,
+//! the states agree with the continuous-time equations to second order in `dt`; the closed loop,
+//! whose input is held for `dt`, agrees with the continuous-time loop to first order (the
+//! zero-order hold itself). The measured orders are in the crate's tests.
+//!
+//! # Manual and auto
+//! In [`Mode::Manual`] the applied `u` is the user's (clamped to the limits) and the observer
+//! integrates it. With [`FilterPolicy::Hold`] (the default) the reference model is kept at rest
+//! at x̂1 and `T_1f = T_1`, so switching to [`Mode::Auto`] starts from `e1 = 0`, `ẏ_d = 0`,
+//! `dT_1f/dt = 0`: no stale filter state kicks the output. The law (85) has no state of its own
+//! holding `u`, so the first automatic `u` is the law's value at that instant, not the manual one.
+//!
+//! # Guards
+//! A non-finite measurement, command, known term or sample time is a [`Fault`]: the states are
+//! not touched, the output holds the last applied `u` for [`Options::fault_hold_samples`]
+//! consecutive faulty samples, then switches to [`Options::fault_fallback_u`]. The elapsed time
+//! is accumulated and integrated at the next valid sample (with the held input), which ends the
+//! fault. A non-finite state after integration or a non-finite `u_nc` is a fault of the same kind.
+//! The output `u` is always finite and within `[u_min, u_max]`. `step` never allocates or panics.
+
+use core::fmt;
+
+use crate::expint::EtdCoeffs;
+use crate::known::KnownTerms;
+use crate::law::{Drive, FilterPolicy, Inputs, LoopState, Signals};
+use crate::params::{InitialState, ParamError, Params};
+use crate::reference::ReferenceModel;
+
+/// Operating mode.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Mode {
+    /// Closed loop.
+    Auto,
+    /// Open loop with the given applied input.
+    Manual {
+        /// The applied input (within `[u_min, u_max]`).
+        u: f64,
+    },
+}
+
+/// A bad sample, and what was wrong with it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Fault {
+    /// The measurement x1 was NaN or infinite.
+    Measurement(f64),
+    /// The command r was NaN or infinite.
+    Command(f64),
+    /// A known model term was NaN or infinite.
+    KnownTerm {
+        /// `f_1a`, `f_1b` or `f_2c`.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// The sample time was negative, NaN or infinite.
+    SampleTime(f64),
+    /// Integration gave a non-finite state; the previous state was kept.
+    State,
+    /// The control law gave a non-finite u_nc.
+    Control(f64),
+}
+
+impl fmt::Display for Fault {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Fault::Measurement(v) => write!(f, "measurement x1 = {v} is not finite"),
+            Fault::Command(v) => write!(f, "command r = {v} is not finite"),
+            Fault::KnownTerm { field, value } => {
+                write!(f, "known term {field} = {value} is not finite")
+            }
+            Fault::SampleTime(v) => write!(f, "sample time dt = {v} is not a finite number >= 0"),
+            Fault::State => write!(f, "integration gave a non-finite state"),
+            Fault::Control(v) => write!(f, "control law gave u_nc = {v}"),
+        }
+    }
+}
+
+/// Options of the sampled-data controller.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Options {
+    /// What the reference model and T_1f do in manual mode.
+    pub manual_filters: FilterPolicy,
+    /// Consecutive faulty samples during which the last applied `u` is held.
+    pub fault_hold_samples: u32,
+    /// Input applied after `fault_hold_samples` consecutive faults; `None` means `u_min`.
+    pub fault_fallback_u: Option<f64>,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            manual_filters: FilterPolicy::Hold,
+            fault_hold_samples: 10,
+            fault_fallback_u: None,
+        }
+    }
+}
+
+/// What one step returns.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Output {
+    /// Every signal at this sample; `signals.u` is the input to apply.
+    pub signals: Signals,
+    /// The mode in force.
+    pub mode: Mode,
+    /// The fault of this sample, if any.
+    pub fault: Option<Fault>,
+    /// Number of consecutive faulty samples up to and including this one.
+    pub consecutive_faults: u32,
+    /// True when the fallback input is applied.
+    pub fallback_active: bool,
+}
+
+impl Output {
+    /// The input to apply until the next sample; always finite and within the limits.
+    #[must_use]
+    pub fn u(&self) -> f64 {
+        self.signals.u
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Sample {
+    x1: f64,
+    r: f64,
+    known: KnownTerms,
+}
+
+/// The observer and controller as a sampled-data block. See the [module docs](self).
+#[derive(Clone, Debug)]
+pub struct Controller {
+    p: Params,
+    opts: Options,
+    fallback_u: f64,
+    state: LoopState,
+    mode: Mode,
+    prev: Option<Sample>,
+    u_applied: f64,
+    pending_dt: f64,
+    consecutive_faults: u32,
+    cache: Option<(f64, EtdCoeffs, EtdCoeffs)>,
+    last: Signals,
+}
+
+impl Controller {
+    /// A controller in `mode`, with validated parameters and initial states.
+    ///
+    /// # Errors
+    /// The first invalid field of `p`, `init`, the manual input or the fallback input.
+    pub fn new(
+        p: Params,
+        init: InitialState,
+        mode: Mode,
+        opts: Options,
+    ) -> Result<Self, ParamError> {
+        p.validate()?;
+        init.validate()?;
+        let fallback_u =
+            p.check_input("fault_fallback_u", opts.fault_fallback_u.unwrap_or(p.u_min))?;
+        let u0 = match mode {
+            Mode::Manual { u } => p.check_input("manual_u", u)?,
+            Mode::Auto => fallback_u,
+        };
+        let state = LoopState::from_initial(&init);
+        let rest = Inputs {
+            x1: init.x1_hat,
+            r: init.y_d,
+            known: KnownTerms {
+                f_1a: -p.f1a_floor,
+                f_1b: 0.0,
+                f_2c: 0.0,
+            },
+        };
+        let drive = Drive::Manual {
+            u: u0,
+            filters: opts.manual_filters,
+        };
+        let (_, last) = state.evaluate(&p, &rest, drive);
+        Ok(Self {
+            p,
+            opts,
+            fallback_u,
+            state,
+            mode,
+            prev: None,
+            u_applied: u0,
+            pending_dt: 0.0,
+            consecutive_faults: 0,
+            cache: None,
+            last,
+        })
+    }
+
+    /// The parameters.
+    #[must_use]
+    pub fn params(&self) -> &Params {
+        &self.p
+    }
+
+    /// The current observer and controller states.
+    #[must_use]
+    pub fn state(&self) -> &LoopState {
+        &self.state
+    }
+
+    /// The mode in force.
+    #[must_use]
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// Switches mode; takes effect for the output of the next [`Controller::step`].
+    ///
+    /// # Errors
+    /// A manual input that is non-finite or outside `[u_min, u_max]` (field `manual_u`); the mode
+    /// is then unchanged.
+    pub fn set_mode(&mut self, mode: Mode) -> Result<(), ParamError> {
+        if let Mode::Manual { u } = mode {
+            self.p.check_input("manual_u", u)?;
+        }
+        self.mode = mode;
+        Ok(())
+    }
+
+    /// One sample. See the [module docs](self) for what it does and how faults are handled.
+    pub fn step(&mut self, x1: f64, r: f64, known: KnownTerms, dt: f64) -> Output {
+        if !(dt.is_finite() && dt >= 0.0) {
+            return self.fault(Fault::SampleTime(dt), 0.0);
+        }
+        if !x1.is_finite() {
+            return self.fault(Fault::Measurement(x1), dt);
+        }
+        if !r.is_finite() {
+            return self.fault(Fault::Command(r), dt);
+        }
+        for (field, value) in [
+            ("f_1a", known.f_1a),
+            ("f_1b", known.f_1b),
+            ("f_2c", known.f_2c),
+        ] {
+            if !value.is_finite() {
+                return self.fault(Fault::KnownTerm { field, value }, dt);
+            }
+        }
+        let cur = Sample { x1, r, known };
+        let mut next = self.state;
+        if let Some(prev) = self.prev {
+            let h = self.pending_dt + dt;
+            if h > 0.0 {
+                self.advance(&mut next, &prev, &cur, h);
+            }
+        }
+        if !next.is_finite() {
+            self.prev = Some(cur);
+            self.pending_dt = 0.0;
+            return self.fault(Fault::State, 0.0);
+        }
+        let manual_hold = matches!(self.mode, Mode::Manual { .. })
+            && self.opts.manual_filters == FilterPolicy::Hold;
+        if manual_hold {
+            next.start_bumpless(&self.p, x1, &known);
+        }
+        let drive = match self.mode {
+            Mode::Auto => Drive::Auto,
+            Mode::Manual { u } => Drive::Manual {
+                u,
+                filters: self.opts.manual_filters,
+            },
+        };
+        let inputs = Inputs { x1, r, known };
+        let (_, sig) = next.evaluate(&self.p, &inputs, drive);
+        self.state = next;
+        self.prev = Some(cur);
+        self.pending_dt = 0.0;
+        if matches!(self.mode, Mode::Auto) && !sig.u_nc.is_finite() {
+            self.last = sig;
+            return self.fault(Fault::Control(sig.u_nc), 0.0);
+        }
+        self.consecutive_faults = 0;
+        self.u_applied = sig.u;
+        self.last = sig;
+        Output {
+            signals: sig,
+            mode: self.mode,
+            fault: None,
+            consecutive_faults: 0,
+            fallback_active: false,
+        }
+    }
+
+    fn fault(&mut self, fault: Fault, dt: f64) -> Output {
+        self.pending_dt += dt;
+        self.consecutive_faults = self.consecutive_faults.saturating_add(1);
+        let fallback_active = matches!(self.mode, Mode::Auto)
+            && self.consecutive_faults > self.opts.fault_hold_samples;
+        let u = match self.mode {
+            Mode::Manual { u } => u,
+            Mode::Auto if fallback_active => self.fallback_u,
+            Mode::Auto => self.u_applied,
+        };
+        self.u_applied = u;
+        let mut signals = self.last;
+        signals.u = u;
+        Output {
+            signals,
+            mode: self.mode,
+            fault: Some(fault),
+            consecutive_faults: self.consecutive_faults,
+            fallback_active,
+        }
+    }
+
+    /// Advances `st` over `h` with the applied input held (see the module docs).
+    fn advance(&mut self, st: &mut LoopState, prev: &Sample, cur: &Sample, h: f64) {
+        let p = self.p;
+        let filters_run =
+            matches!(self.mode, Mode::Auto) || self.opts.manual_filters == FilterPolicy::Run;
+        let filters = if filters_run {
+            FilterPolicy::Run
+        } else {
+            FilterPolicy::Hold
+        };
+        let drive = Drive::Manual {
+            u: self.u_applied,
+            filters,
+        };
+        let (c_x2, c_t1f) = match self.cache {
+            Some((hc, a, b)) if hc == h => (a, b),
+            _ => {
+                let a = EtdCoeffs::new(p.a_2, h);
+                let b = EtdCoeffs::new(1.0 / p.tau_t1, h);
+                self.cache = Some((h, a, b));
+                (a, b)
+            }
+        };
+        let lam_x1 = st.observer.x1_rate_bound(&p, &prev.known);
+        let c_x1 = EtdCoeffs::new(lam_x1, h);
+        let c_th = EtdCoeffs {
+            decay: 1.0,
+            h_phi1: h,
+            h_phi2: 0.5 * h,
+        };
+        let coeffs = [c_x1, c_x2, c_th, c_th, c_t1f];
+        let lambda = [lam_x1, p.a_2, 0.0, 0.0, 1.0 / p.tau_t1];
+
+        let ref_end = if filters_run {
+            let mut r = st.reference;
+            r.advance_exact(p.a_m, prev.r, h);
+            r
+        } else {
+            st.reference
+        };
+        let in0 = Inputs {
+            x1: prev.x1,
+            r: prev.r,
+            known: prev.known,
+        };
+        let in1 = Inputs {
+            x1: cur.x1,
+            r: prev.r,
+            known: cur.known,
+        };
+        let y0 = five(st);
+        let n0 = remainder(&p, st, &in0, drive, &lambda);
+        let mut stage = *st;
+        let mut a = [0.0; 5];
+        for i in 0..5 {
+            a[i] = coeffs[i].decay * y0[i] + coeffs[i].h_phi1 * n0[i];
+        }
+        set_five(&mut stage, &a, ref_end);
+        let n1 = remainder(&p, &stage, &in1, drive, &lambda);
+        let mut y1 = [0.0; 5];
+        for i in 0..5 {
+            y1[i] = a[i] + coeffs[i].h_phi2 * (n1[i] - n0[i]);
+        }
+        set_five(st, &y1, ref_end);
+    }
+}
+
+fn five(s: &LoopState) -> [f64; 5] {
+    [
+        s.observer.x1_hat,
+        s.observer.x2_hat,
+        s.observer.theta_hat[0],
+        s.observer.theta_hat[1],
+        s.t1f,
+    ]
+}
+
+fn set_five(s: &mut LoopState, y: &[f64; 5], reference: ReferenceModel) {
+    s.observer.x1_hat = y[0];
+    s.observer.x2_hat = y[1];
+    s.observer.theta_hat = [y[2], y[3]];
+    s.t1f = y[4];
+    s.reference = reference;
+}
+
+/// `N(y) = f(y) + λ y` for the five integrated states.
+fn remainder(p: &Params, s: &LoopState, inp: &Inputs, drive: Drive, lambda: &[f64; 5]) -> [f64; 5] {
+    let (d, _) = s.evaluate(p, inp, drive);
+    let f = five(&d);
+    let y = five(s);
+    let mut n = [0.0; 5];
+    for i in 0..5 {
+        n[i] = f[i] + lambda[i] * y[i];
+    }
+    n
+}
