@@ -267,15 +267,16 @@ impl Controller {
                 self.advance(&mut next, &prev, &cur, h);
             }
         }
-        if !next.is_finite() {
-            self.prev = Some(cur);
-            self.pending_dt = 0.0;
-            return self.fault(Fault::State, 0.0);
-        }
         let manual_hold = matches!(self.mode, Mode::Manual { .. })
             && self.opts.manual_filters == FilterPolicy::Hold;
         if manual_hold {
             next.start_bumpless(&self.p, x1, &known);
+        }
+        // Checked after the bumpless restart, which can overflow too (T_1f = T_1 divides by −f_1a).
+        if !next.is_finite() {
+            self.prev = Some(cur);
+            self.pending_dt = 0.0;
+            return self.fault(Fault::State, 0.0);
         }
         let drive = match self.mode {
             Mode::Auto => Drive::Auto,

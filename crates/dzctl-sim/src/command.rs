@@ -1,0 +1,95 @@
+//! The command r(t) fed to the reference model.
+
+use crate::ph::PhModel;
+use crate::signal::{validate_table, Signal, SignalError};
+use serde::{Deserialize, Serialize};
+
+/// How r(t) is given.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Command {
+    /// Piecewise constant: `initial` until the first step, then each `[time, value]` from its time.
+    Steps {
+        /// Value before the first step.
+        initial: f64,
+        /// `[time, value]` pairs, strictly increasing in time.
+        #[serde(default)]
+        steps: Vec<[f64; 2]>,
+    },
+    /// Piecewise-linear interpolation of a table, constant beyond its ends.
+    Table {
+        /// Strictly increasing times.
+        t: Vec<f64>,
+        /// Values of r at those times.
+        r: Vec<f64>,
+    },
+    /// Appendix A: the base concentration giving `ph.ph_target` for the acid trajectory `a_tot`.
+    Ph {
+        /// The chemistry.
+        ph: PhModel,
+        /// Total acid concentration A_tot(t) (mol/L).
+        a_tot: Signal,
+    },
+}
+
+impl Command {
+    /// r(t).
+    #[must_use]
+    pub fn eval(&self, t: f64) -> f64 {
+        match self {
+            Command::Steps { initial, steps } => {
+                let mut r = *initial;
+                for s in steps {
+                    if t >= s[0] {
+                        r = s[1];
+                    } else {
+                        break;
+                    }
+                }
+                r
+            }
+            Command::Table { t: ts, r } => crate::signal::interpolate(ts, r, t),
+            Command::Ph { ph, a_tot } => ph.base_for_ph(a_tot.eval(t)),
+        }
+    }
+
+    /// Times where r or its slope jumps.
+    #[must_use]
+    pub fn breakpoints(&self) -> Vec<f64> {
+        match self {
+            Command::Steps { steps, .. } => steps.iter().map(|s| s[0]).collect(),
+            Command::Table { t, .. } => t.clone(),
+            Command::Ph { a_tot, .. } => a_tot.breakpoints(),
+        }
+    }
+
+    /// Checks the command's numbers.
+    ///
+    /// # Errors
+    /// A [`SignalError`] naming the offending part.
+    pub fn validate(&self) -> Result<(), SignalError> {
+        match self {
+            Command::Steps { initial, steps } => {
+                if !initial.is_finite() {
+                    return Err(SignalError {
+                        field: "initial",
+                        message: format!("initial = {initial} is not finite"),
+                    });
+                }
+                let t: Vec<f64> = steps.iter().map(|s| s[0]).collect();
+                let v: Vec<f64> = steps.iter().map(|s| s[1]).collect();
+                if steps.is_empty() {
+                    Ok(())
+                } else {
+                    validate_table(&t, &v, "steps (times)", "steps (values)")
+                }
+            }
+            Command::Table { t, r } => validate_table(t, r, "t", "r"),
+            Command::Ph { ph, a_tot } => {
+                ph.validate()
+                    .map_err(|(field, message)| SignalError { field, message })?;
+                a_tot.validate()
+            }
+        }
+    }
+}

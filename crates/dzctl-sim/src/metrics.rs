@@ -1,0 +1,266 @@
+//! Streaming metrics over a run's rows: everything the claims report and the sweeps need, with
+//! memory independent of the horizon.
+
+use serde::{Deserialize, Serialize};
+
+use crate::record::{Row, Sink};
+
+/// Settings of the accumulator, from the scenario.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MetricsConfig {
+    /// ε.
+    pub eps: f64,
+    /// a_2, to form δ2/a_2.
+    pub a_2: f64,
+    /// Loop closure time.
+    pub t_close: f64,
+    /// Judge "converges and stays" claims from `t_close + settle_time`.
+    pub settle_time: f64,
+    /// Input limits.
+    pub u_min: f64,
+    /// Input limits.
+    pub u_max: f64,
+    /// Reversal amplitude for chattering, as a fraction of `u_max − u_min`.
+    pub chatter_amplitude: f64,
+}
+
+/// Measured figures of one run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+pub struct Metrics {
+    /// Rows seen.
+    pub rows: usize,
+    /// Final time.
+    pub t_end: f64,
+    /// Closure time.
+    pub t_close: f64,
+    /// Start of the settled window.
+    pub t_settled: f64,
+    /// max |x̄1| over the whole run.
+    pub max_abs_x1_bar: f64,
+    /// Fraction of the run with |x̄1| > ε.
+    pub x1_bar_outside_fraction: f64,
+    /// min and max of δ2/a_2 over the run (Theorem 1's set for x̄2).
+    pub delta2_over_a2: [f64; 2],
+    /// min and max of x̄2 over the settled window.
+    pub x2_bar_settled: [f64; 2],
+    /// max |x̄2| over the settled window.
+    pub max_abs_x2_bar_settled: f64,
+    /// max |e1| from the loop closure on.
+    pub max_abs_e1_closed: f64,
+    /// max |e1| over the settled window.
+    pub max_abs_e1_settled: f64,
+    /// Last time |e1| > ε in closed loop (NaN if never).
+    pub e1_last_outside: f64,
+    /// Fraction of closed-loop time with |e1| > ε.
+    pub e1_outside_fraction: f64,
+    /// ∫|e1| dt in closed loop.
+    pub iae_e1: f64,
+    /// ∫|x1 − y_d| dt in closed loop.
+    pub iae_tracking: f64,
+    /// max |x1 − y_d| over the settled window.
+    pub max_abs_tracking_settled: f64,
+    /// max over the run of |θ̂ − θ̂(t0)| (each component).
+    pub theta_change: [f64; 2],
+    /// θ̂ at the end.
+    pub theta_final: [f64; 2],
+    /// Total variation of u in closed loop.
+    pub u_total_variation: f64,
+    /// Reversals of u larger than the chatter amplitude, in closed loop.
+    pub u_reversals: usize,
+    /// Reversals per time unit in closed loop.
+    pub u_reversal_rate: f64,
+    /// Fraction of closed-loop time with u_nc outside the limits.
+    pub saturation_fraction: f64,
+    /// Number of separate saturation episodes in closed loop.
+    pub saturation_episodes: usize,
+    /// min and max of −f_1a (with the true x1) over the run.
+    pub neg_f1a_range: [f64; 2],
+    /// x1 at the loop closure.
+    pub x1_at_close: f64,
+    /// min and max of r from the closure on.
+    pub r_closed_range: [f64; 2],
+    /// Rows with a non-finite signal.
+    pub nonfinite_rows: usize,
+    /// Rows where −f_1a fell below the floor.
+    pub f1a_clamped_rows: usize,
+}
+
+/// Streaming accumulator of [`Metrics`].
+#[derive(Clone, Debug)]
+pub struct MetricsAccumulator {
+    cfg: MetricsConfig,
+    m: Metrics,
+    prev_t: Option<f64>,
+    theta0: Option<[f64; 2]>,
+    closed_time: f64,
+    x1_outside_time: f64,
+    e1_outside_time: f64,
+    sat_time: f64,
+    was_saturated: bool,
+    prev_u: Option<f64>,
+    /// Extreme of u since the last reversal, and the direction (+1 up, −1 down, 0 unknown).
+    extreme: f64,
+    dir: i8,
+    first_closed: bool,
+}
+
+fn widen(r: &mut [f64; 2], v: f64) {
+    if v < r[0] {
+        r[0] = v;
+    }
+    if v > r[1] {
+        r[1] = v;
+    }
+}
+
+impl MetricsAccumulator {
+    /// A fresh accumulator.
+    #[must_use]
+    pub fn new(cfg: MetricsConfig) -> Self {
+        let empty = [f64::INFINITY, f64::NEG_INFINITY];
+        Self {
+            cfg,
+            m: Metrics {
+                t_close: cfg.t_close,
+                t_settled: cfg.t_close + cfg.settle_time,
+                delta2_over_a2: empty,
+                x2_bar_settled: empty,
+                neg_f1a_range: empty,
+                r_closed_range: empty,
+                e1_last_outside: f64::NAN,
+                x1_at_close: f64::NAN,
+                ..Metrics::default()
+            },
+            prev_t: None,
+            theta0: None,
+            closed_time: 0.0,
+            x1_outside_time: 0.0,
+            e1_outside_time: 0.0,
+            sat_time: 0.0,
+            was_saturated: false,
+            prev_u: None,
+            extreme: 0.0,
+            dir: 0,
+            first_closed: true,
+        }
+    }
+
+    /// The metrics of the rows seen so far.
+    #[must_use]
+    pub fn finish(&self) -> Metrics {
+        let mut m = self.m.clone();
+        let total = m.t_end.max(f64::MIN_POSITIVE);
+        m.x1_bar_outside_fraction = self.x1_outside_time / total;
+        if self.closed_time > 0.0 {
+            m.e1_outside_fraction = self.e1_outside_time / self.closed_time;
+            m.saturation_fraction = self.sat_time / self.closed_time;
+            m.u_reversal_rate = m.u_reversals as f64 / self.closed_time;
+        }
+        m
+    }
+}
+
+impl Sink for MetricsAccumulator {
+    fn record(&mut self, row: &Row<'_>) {
+        let c = self.cfg;
+        let s = row.sig;
+        let m = &mut self.m;
+        m.rows += 1;
+        m.t_end = row.t;
+        let dt = self.prev_t.map_or(0.0, |p| row.t - p);
+        self.prev_t = Some(row.t);
+        let finite = [
+            s.x1_hat, s.x2_hat, s.e1, s.e2, s.u, s.u_nc, s.t1, s.t1f, row.x[0], row.x[1],
+        ]
+        .iter()
+        .all(|v| v.is_finite());
+        if !finite {
+            m.nonfinite_rows += 1;
+        }
+        if s.f1a_clamped {
+            m.f1a_clamped_rows += 1;
+        }
+        // observer
+        let x1_bar = s.x1_hat - row.x[0];
+        m.max_abs_x1_bar = m.max_abs_x1_bar.max(x1_bar.abs());
+        if x1_bar.abs() > c.eps {
+            self.x1_outside_time += dt;
+        }
+        widen(&mut m.delta2_over_a2, row.delta2 / c.a_2);
+        let theta0 = *self.theta0.get_or_insert(s.theta_hat);
+        for i in 0..2 {
+            m.theta_change[i] = m.theta_change[i].max((s.theta_hat[i] - theta0[i]).abs());
+        }
+        m.theta_final = s.theta_hat;
+        widen(&mut m.neg_f1a_range, row.neg_f1a);
+        let settled = row.closed && row.t >= m.t_settled;
+        if settled {
+            let x2_bar = s.x2_hat - row.x[1];
+            widen(&mut m.x2_bar_settled, x2_bar);
+            m.max_abs_x2_bar_settled = m.max_abs_x2_bar_settled.max(x2_bar.abs());
+            m.max_abs_e1_settled = m.max_abs_e1_settled.max(s.e1.abs());
+            m.max_abs_tracking_settled = m.max_abs_tracking_settled.max((row.x[0] - s.y_d).abs());
+        }
+        if !row.closed {
+            return;
+        }
+        if self.first_closed {
+            self.first_closed = false;
+            m.x1_at_close = row.x[0];
+        } else {
+            self.closed_time += dt;
+        }
+        widen(&mut m.r_closed_range, row.r);
+        m.max_abs_e1_closed = m.max_abs_e1_closed.max(s.e1.abs());
+        if s.e1.abs() > c.eps {
+            m.e1_last_outside = row.t;
+            self.e1_outside_time += dt;
+        }
+        m.iae_e1 += s.e1.abs() * dt;
+        m.iae_tracking += (row.x[0] - s.y_d).abs() * dt;
+        if s.saturated {
+            self.sat_time += dt;
+            if !self.was_saturated {
+                m.saturation_episodes += 1;
+            }
+        }
+        self.was_saturated = s.saturated;
+        // chattering: reversals with hysteresis
+        let amp = c.chatter_amplitude * (c.u_max - c.u_min);
+        if let Some(pu) = self.prev_u {
+            m.u_total_variation += (s.u - pu).abs();
+            match self.dir {
+                0 => {
+                    if s.u - self.extreme > amp {
+                        self.dir = 1;
+                        self.extreme = s.u;
+                    } else if self.extreme - s.u > amp {
+                        self.dir = -1;
+                        self.extreme = s.u;
+                    }
+                }
+                1 => {
+                    if s.u > self.extreme {
+                        self.extreme = s.u;
+                    } else if self.extreme - s.u > amp {
+                        m.u_reversals += 1;
+                        self.dir = -1;
+                        self.extreme = s.u;
+                    }
+                }
+                _ => {
+                    if s.u < self.extreme {
+                        self.extreme = s.u;
+                    } else if s.u - self.extreme > amp {
+                        m.u_reversals += 1;
+                        self.dir = 1;
+                        self.extreme = s.u;
+                    }
+                }
+            }
+        } else {
+            self.extreme = s.u;
+        }
+        self.prev_u = Some(s.u);
+    }
+}

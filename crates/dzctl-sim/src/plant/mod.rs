@@ -1,0 +1,79 @@
+//! Plants of the form of Model (1)/(4): their true dynamics and, separately, the *known* terms
+//! the observer and controller may use.
+
+use dzctl_core::KnownTerms;
+
+pub mod msd;
+pub mod reactor;
+
+pub use msd::MassSpringDamper;
+pub use reactor::BatchReactor;
+
+/// Largest plant state dimension supported by the simulator.
+pub const MAX_PLANT_STATES: usize = 4;
+
+/// A plant: true dynamics `dx/dt = f(t, x, u)` and the model terms known to the controller.
+///
+/// State index 0 is the measured output `x1` and index 1 the unmeasured `x2` of Model (1);
+/// further states (such as the reactor's volume) follow.
+pub trait Plant: Sync {
+    /// Number of states (at most [`MAX_PLANT_STATES`]).
+    fn dim(&self) -> usize;
+    /// Initial state.
+    fn initial_state(&self) -> [f64; MAX_PLANT_STATES];
+    /// True dynamics for the applied input `u`.
+    fn derivative(&self, t: f64, x: &[f64], u: f64, dx: &mut [f64]);
+    /// The known terms `f_1a`, `f_1b`, `f_2c` at time `t` for measured output `x1`.
+    fn known(&self, t: f64, x1: f64) -> KnownTerms;
+    /// Names of the extra recorded columns (e.g. `v`).
+    fn extra_names(&self) -> &'static [&'static str] {
+        &[]
+    }
+    /// Values of the extra columns, same order as [`Plant::extra_names`].
+    fn extra_values(&self, _t: f64, _x: &[f64], _out: &mut [f64]) {}
+    /// Times where the plant's forcing is discontinuous (integration stops there).
+    fn breakpoints(&self) -> Vec<f64> {
+        Vec::new()
+    }
+    /// True when x1 can never decrease for any input in `[u_min, ∞)` (the batch reactor only
+    /// adds base): a command below the current x1 is then unreachable.
+    fn output_nondecreasing(&self, _u_min: f64) -> bool {
+        false
+    }
+    /// Units of x1, x2 and u, for plot labels.
+    fn units(&self) -> Units;
+}
+
+/// Units and names for labelling.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Units {
+    /// Name and unit of x1, e.g. "C_b (mol/L)".
+    pub x1: &'static str,
+    /// Name and unit of x2.
+    pub x2: &'static str,
+    /// Name and unit of u.
+    pub u: &'static str,
+    /// Time unit.
+    pub time: &'static str,
+}
+
+/// The true modelling errors of Theorem 1 at one instant, computed from the plant's true
+/// derivative: `δ1 = dx1/dt − (−f_1a x2 + f_1b)` (eq. 4a) and
+/// `δ2 = b_m u + f_2c − a_2 x2 − dx2/dt` (eqs. 9–11), so that `dx̄2/dt = −a_2 x̄2 + δ2` (eq. 10).
+#[must_use]
+pub fn true_deltas<P: Plant + ?Sized>(
+    plant: &P,
+    t: f64,
+    x: &[f64],
+    u: f64,
+    a_2: f64,
+    b_m: f64,
+) -> (f64, f64) {
+    let mut dx = [0.0; MAX_PLANT_STATES];
+    let n = plant.dim();
+    plant.derivative(t, x, u, &mut dx[..n]);
+    let k = plant.known(t, x[0]);
+    let delta1 = dx[0] - (-k.f_1a * x[1] + k.f_1b);
+    let delta2 = b_m * u + k.f_2c - a_2 * x[1] - dx[1];
+    (delta1, delta2)
+}

@@ -1,0 +1,133 @@
+//! The stirred batch reactor of Section 5, eqs. (98)–(101).
+
+use super::{Plant, Units, MAX_PLANT_STATES};
+use crate::signal::Signal;
+use dzctl_core::KnownTerms;
+use serde::{Deserialize, Serialize};
+
+/// How the reactor's volume is modelled.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VolumeModel {
+    /// dv/dt = Q_bf (eq. 98b).
+    Integrated,
+    /// v = v(t0): the paper's approximation "v ≈ v|t0 if Q_bf is small".
+    Constant,
+}
+
+/// Base-concentration dynamics with valve lag:
+///
+/// ```text
+/// dC_b/dt  = (C_bi − C_b) Q_bf / v + δ_1a          (98a)
+/// dv/dt    = Q_bf                                   (98b)
+/// dQ_bf/dt = (Q_b − Q_bf)/τ_v + δ_2b                (98c)
+/// C_bi(t)  = C̄_bi (1 + A_cbi sin(2π t/τ_cbi))
+/// ```
+///
+/// mapped to Model (1) by eq. (99): `x1 = C_b`, `x2 = Q_bf`, `u = Q_b`, `b = 1/τ_v`,
+/// `f_1ao = −(C_bi − C_b)/v`, `f_2o = −x2/τ_v`, `f_1b = f_2c = 0`; the known term is
+/// `f_1a = −(C_im − x1)/v_m` (eq. 100). States: `[C_b, Q_bf, v]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BatchReactor {
+    /// Valve time constant τ_v (min).
+    pub tau_v: f64,
+    /// Mean influent base concentration C̄_bi (mol/L).
+    pub c_bi_mean: f64,
+    /// Relative amplitude A_cbi of the influent oscillation.
+    pub a_cbi: f64,
+    /// Period τ_cbi of the influent oscillation (min).
+    pub tau_cbi: f64,
+    /// Known influent concentration C_im used in f_1a (mol/L).
+    pub c_im: f64,
+    /// Known volume v_m used in f_1a (L); the paper takes `v_m = v ≈ v(t0)`.
+    pub v_m: f64,
+    /// Volume model.
+    pub volume: VolumeModel,
+    /// Initial C_b (mol/L).
+    pub c_b0: f64,
+    /// Initial valve flow Q_bf (L/min).
+    pub q_bf0: f64,
+    /// Initial volume (L).
+    pub v0: f64,
+    /// Modelling error δ_1a(t) added to eq. (98a) (mol/(L·min)).
+    pub delta_1a: Signal,
+    /// Modelling error δ_2b(t) added to eq. (98c) (L/min²).
+    pub delta_2b: Signal,
+}
+
+impl BatchReactor {
+    /// Influent concentration C_bi(t).
+    #[must_use]
+    pub fn c_bi(&self, t: f64) -> f64 {
+        self.c_bi_mean * (1.0 + self.a_cbi * (2.0 * std::f64::consts::PI * t / self.tau_cbi).sin())
+    }
+
+    fn volume(&self, x: &[f64]) -> f64 {
+        match self.volume {
+            VolumeModel::Integrated => x[2],
+            VolumeModel::Constant => self.v0,
+        }
+    }
+}
+
+impl Plant for BatchReactor {
+    fn dim(&self) -> usize {
+        3
+    }
+
+    fn initial_state(&self) -> [f64; MAX_PLANT_STATES] {
+        [self.c_b0, self.q_bf0, self.v0, 0.0]
+    }
+
+    fn derivative(&self, t: f64, x: &[f64], u: f64, dx: &mut [f64]) {
+        let v = self.volume(x);
+        dx[0] = (self.c_bi(t) - x[0]) * x[1] / v + self.delta_1a.eval(t);
+        dx[1] = (u - x[1]) / self.tau_v + self.delta_2b.eval(t);
+        dx[2] = match self.volume {
+            VolumeModel::Integrated => x[1],
+            VolumeModel::Constant => 0.0,
+        };
+    }
+
+    fn known(&self, _t: f64, x1: f64) -> KnownTerms {
+        KnownTerms {
+            f_1a: -(self.c_im - x1) / self.v_m,
+            f_1b: 0.0,
+            f_2c: 0.0,
+        }
+    }
+
+    fn extra_names(&self) -> &'static [&'static str] {
+        &["v", "c_bi"]
+    }
+
+    fn extra_values(&self, t: f64, x: &[f64], out: &mut [f64]) {
+        out[0] = self.volume(x);
+        out[1] = self.c_bi(t);
+    }
+
+    fn breakpoints(&self) -> Vec<f64> {
+        let mut b = self.delta_1a.breakpoints();
+        b.extend(self.delta_2b.breakpoints());
+        b
+    }
+
+    fn output_nondecreasing(&self, u_min: f64) -> bool {
+        // dC_b/dt = (C_bi − C_b) Q_bf/v ≥ 0 while C_bi > C_b and Q_bf ≥ 0; Q_bf stays ≥ 0 when
+        // it starts so and u ≥ 0, with no modelling errors.
+        matches!(self.delta_1a, Signal::Zero)
+            && matches!(self.delta_2b, Signal::Zero)
+            && u_min >= 0.0
+            && self.q_bf0 >= 0.0
+            && self.c_bi_mean * (1.0 - self.a_cbi.abs()) > 0.0
+    }
+
+    fn units(&self) -> Units {
+        Units {
+            x1: "C_b (mol/L)",
+            x2: "Q_bf (L/min)",
+            u: "Q_b (L/min)",
+            time: "t (min)",
+        }
+    }
+}

@@ -1,0 +1,373 @@
+//! Running a scenario: plant, observer and controller integrated as one ODE (continuous), or
+//! the plant integrated between samples of the sampled-data controller (zero-order hold).
+
+use std::fmt;
+
+use dzctl_core::{
+    Controller, Drive, FilterPolicy, Inputs, LoopState, Mode, Options, Params, Signals, N_STATES,
+};
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
+
+use crate::command::Command;
+use crate::integrate::{integrate_segment, IntegrateError, OdeSystem, SegmentStats, SolverOptions};
+use crate::plant::{true_deltas, Plant, MAX_PLANT_STATES};
+use crate::record::{Row, Sink};
+use crate::scenario::{Scenario, StartPolicy};
+
+/// Most extra columns a plant may have.
+const MAX_EXTRAS: usize = 4;
+
+/// What a run reports besides its rows.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RunSummary {
+    /// Time the loop closed.
+    pub t_close: f64,
+    /// Integrator work, summed over segments (continuous runs).
+    pub stats: SegmentStats,
+    /// Number of integration segments (continuous) or controller samples (sampled).
+    pub segments: usize,
+    /// Rows sent to the sink.
+    pub rows: usize,
+    /// Sample time of a sampled-data run.
+    pub sample_time: Option<f64>,
+    /// Faulty controller samples (sampled runs).
+    pub faults: usize,
+}
+
+/// A run that could not finish.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RunError {
+    /// The integrator failed in the segment starting at `t0`.
+    Integrate {
+        /// Start of the failing segment.
+        t0: f64,
+        /// The integrator's error.
+        source: IntegrateError,
+    },
+    /// The controller could not be built.
+    Controller(String),
+}
+
+impl fmt::Display for RunError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RunError::Integrate { t0, source } => {
+                write!(
+                    f,
+                    "integration failed in the segment from t = {t0}: {source}"
+                )
+            }
+            RunError::Controller(m) => write!(f, "controller: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for RunError {}
+
+/// Runs a scenario: sampled-data when `simulation.sample_time` is set, continuous otherwise.
+///
+/// # Errors
+/// [`RunError`] when the integrator fails.
+pub fn run(sc: &Scenario, sink: &mut dyn Sink) -> Result<RunSummary, RunError> {
+    match sc.file.simulation.sample_time {
+        Some(ts) => run_sampled(sc, ts, sink),
+        None => run_continuous(sc, sink),
+    }
+}
+
+/// Plant + observer + controller as one ODE.
+struct LoopOde<'a> {
+    plant: &'a dyn Plant,
+    p: &'a Params,
+    cmd: &'a Command,
+    drive: Drive,
+    n: usize,
+}
+
+impl LoopOde<'_> {
+    fn signals(&self, t: f64, y: &[f64]) -> (LoopState, Signals) {
+        let x1 = y[0];
+        let ctrl: &[f64; N_STATES] = y[self.n..self.n + N_STATES]
+            .try_into()
+            .expect("state vector has plant + N_STATES entries");
+        let ls = LoopState::from_array(ctrl);
+        let inputs = Inputs {
+            x1,
+            r: self.cmd.eval(t),
+            known: self.plant.known(t, x1),
+        };
+        ls.evaluate(self.p, &inputs, self.drive)
+    }
+}
+
+impl OdeSystem for LoopOde<'_> {
+    fn dim(&self) -> usize {
+        self.n + N_STATES
+    }
+
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let (d, sig) = self.signals(t, y);
+        self.plant
+            .derivative(t, &y[..self.n], sig.u, &mut dy[..self.n]);
+        dy[self.n..].copy_from_slice(&d.to_array());
+    }
+}
+
+/// Sorted, de-duplicated breakpoints strictly inside `(0, horizon)`, with `0` and `horizon`.
+fn segment_bounds(sc: &Scenario) -> Vec<f64> {
+    let horizon = sc.file.simulation.horizon;
+    let mut b: Vec<f64> = sc.file.command.breakpoints();
+    b.extend(sc.plant.as_plant().breakpoints());
+    b.push(sc.t_close());
+    b.retain(|&t| t > 0.0 && t < horizon);
+    b.push(0.0);
+    b.push(horizon);
+    b.sort_by(f64::total_cmp);
+    b.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * horizon.max(1.0));
+    b
+}
+
+/// Output times `k·output_dt` up to the horizon, and the horizon itself.
+fn output_grid(horizon: f64, dt: f64) -> Vec<f64> {
+    let n = (horizon / dt + 1e-9).floor() as usize;
+    let mut g: Vec<f64> = (0..=n).map(|k| (k as f64 * dt).min(horizon)).collect();
+    if horizon - g[n] > 1e-9 * dt {
+        g.push(horizon);
+    }
+    g
+}
+
+fn emit(
+    sink: &mut dyn Sink,
+    plant: &dyn Plant,
+    p: &Params,
+    t: f64,
+    x: &[f64],
+    sig: &Signals,
+    r: f64,
+    closed: bool,
+) {
+    let (delta1, delta2) = true_deltas(plant, t, x, sig.u, p.a_2, p.b_m);
+    let mut extras = [0.0; MAX_EXTRAS];
+    let ne = plant.extra_names().len().min(MAX_EXTRAS);
+    plant.extra_values(t, x, &mut extras[..ne]);
+    sink.record(&Row {
+        t,
+        x,
+        sig,
+        r,
+        delta1,
+        delta2,
+        neg_f1a: -plant.known(t, x[0]).f_1a,
+        extras: &extras[..ne],
+        closed,
+    });
+}
+
+/// The open-loop drive and what the filters do meanwhile.
+fn open_loop_drive(sc: &Scenario) -> Drive {
+    Drive::Manual {
+        u: sc.file.open_loop.u,
+        filters: match sc.file.controller.start {
+            StartPolicy::Bumpless => FilterPolicy::Hold,
+            StartPolicy::FromT0 => FilterPolicy::Run,
+        },
+    }
+}
+
+/// Continuous-time run: one ODE, integrated segment by segment, stopping at the loop closure,
+/// at every step of the command and at every kink of the plant's forcing.
+///
+/// # Errors
+/// [`RunError::Integrate`] when a segment fails.
+pub fn run_continuous(sc: &Scenario, sink: &mut dyn Sink) -> Result<RunSummary, RunError> {
+    let plant = sc.plant.as_plant();
+    let p = &sc.params;
+    let n = plant.dim();
+    let t_close = sc.t_close();
+    let mut y = vec![0.0; n + N_STATES];
+    y[..n].copy_from_slice(&plant.initial_state()[..n]);
+    y[n..].copy_from_slice(&LoopState::from_initial(&sc.init).to_array());
+    let sim = &sc.file.simulation;
+    let opts = SolverOptions::new(sim.method.into(), sc.tol);
+    let bounds = segment_bounds(sc);
+    let grid = output_grid(sim.horizon, sim.output_dt);
+    let mut summary = RunSummary {
+        t_close,
+        ..RunSummary::default()
+    };
+    let mut gi = 0usize;
+    for w in bounds.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let closed = a >= t_close;
+        let drive = if closed {
+            Drive::Auto
+        } else {
+            open_loop_drive(sc)
+        };
+        if closed && (a - t_close).abs() <= 1e-12 * sim.horizon.max(1.0) && t_close > 0.0 {
+            if sc.file.controller.start == StartPolicy::Bumpless {
+                let ctrl: &[f64; N_STATES] = y[n..]
+                    .try_into()
+                    .expect("state has N_STATES controller entries");
+                let mut ls = LoopState::from_array(ctrl);
+                ls.start_bumpless(p, y[0], &plant.known(a, y[0]));
+                y[n..].copy_from_slice(&ls.to_array());
+            }
+        }
+        let ode = LoopOde {
+            plant,
+            p,
+            cmd: &sc.file.command,
+            drive,
+            n,
+        };
+        let start = gi;
+        while gi < grid.len() && grid[gi] <= b {
+            gi += 1;
+        }
+        let times = &grid[start..gi];
+        let mut rows = 0usize;
+        let stats = integrate_segment(&ode, &opts, a, b, &mut y, times, |t, yy| {
+            let (_, sig) = ode.signals(t, yy);
+            emit(
+                sink,
+                plant,
+                p,
+                t,
+                &yy[..n],
+                &sig,
+                sc.file.command.eval(t),
+                closed,
+            );
+            rows += 1;
+        })
+        .map_err(|source| RunError::Integrate { t0: a, source })?;
+        summary.rows += rows;
+        summary.segments += 1;
+        add_stats(&mut summary.stats, &stats);
+    }
+    Ok(summary)
+}
+
+fn add_stats(acc: &mut SegmentStats, s: &SegmentStats) {
+    acc.steps += s.steps;
+    acc.error_test_failures += s.error_test_failures;
+    acc.nonlinear_failures += s.nonlinear_failures;
+    acc.rhs_evals += s.rhs_evals;
+    acc.jacobian_evals += s.jacobian_evals;
+    acc.linear_solver_setups += s.linear_solver_setups;
+}
+
+/// One classical RK4 step of the plant with the input held.
+fn rk4_plant(plant: &dyn Plant, t: f64, x: &mut [f64], u: f64, h: f64) {
+    let n = x.len();
+    let mut k1 = [0.0; MAX_PLANT_STATES];
+    let mut k2 = [0.0; MAX_PLANT_STATES];
+    let mut k3 = [0.0; MAX_PLANT_STATES];
+    let mut k4 = [0.0; MAX_PLANT_STATES];
+    let mut tmp = [0.0; MAX_PLANT_STATES];
+    plant.derivative(t, x, u, &mut k1[..n]);
+    for i in 0..n {
+        tmp[i] = x[i] + 0.5 * h * k1[i];
+    }
+    plant.derivative(t + 0.5 * h, &tmp[..n], u, &mut k2[..n]);
+    for i in 0..n {
+        tmp[i] = x[i] + 0.5 * h * k2[i];
+    }
+    plant.derivative(t + 0.5 * h, &tmp[..n], u, &mut k3[..n]);
+    for i in 0..n {
+        tmp[i] = x[i] + h * k3[i];
+    }
+    plant.derivative(t + h, &tmp[..n], u, &mut k4[..n]);
+    for i in 0..n {
+        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    }
+}
+
+/// Sampled-data run: the controller's [`Controller::step`] at every `k·ts`, its output held
+/// (zero-order hold) while the plant is integrated by classical RK4 with steps of at most
+/// `simulation.plant_max_step`. Rows are recorded at the samples (every `output_dt/ts`-th one
+/// when `output_dt > ts`). Measurement noise (`sensor.noise_std`) is added to x1 at each sample.
+///
+/// # Errors
+/// [`RunError::Controller`] when the controller cannot be built.
+pub fn run_sampled(sc: &Scenario, ts: f64, sink: &mut dyn Sink) -> Result<RunSummary, RunError> {
+    let plant = sc.plant.as_plant();
+    let p = &sc.params;
+    let n = plant.dim();
+    let sim = &sc.file.simulation;
+    let t_close = sc.t_close();
+    let opts = Options {
+        manual_filters: match sc.file.controller.start {
+            StartPolicy::Bumpless => FilterPolicy::Hold,
+            StartPolicy::FromT0 => FilterPolicy::Run,
+        },
+        ..Options::default()
+    };
+    let mode = if t_close > 0.0 {
+        Mode::Manual {
+            u: sc.file.open_loop.u,
+        }
+    } else {
+        Mode::Auto
+    };
+    let mut ctrl = Controller::new(*p, sc.init, mode, opts)
+        .map_err(|e| RunError::Controller(e.to_string()))?;
+    let mut x = plant.initial_state();
+    let noise = sc.file.sensor.noise_std;
+    let normal = Normal::new(0.0, noise.max(f64::MIN_POSITIVE))
+        .map_err(|e| RunError::Controller(e.to_string()))?;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(sc.file.sensor.seed);
+    let samples = (sim.horizon / ts + 1e-9).floor() as usize;
+    let every = ((sim.output_dt / ts).round() as usize).max(1);
+    let substeps = ((ts / sim.plant_max_step).ceil() as usize).max(1);
+    let h = ts / substeps as f64;
+    let mut summary = RunSummary {
+        t_close,
+        sample_time: Some(ts),
+        ..RunSummary::default()
+    };
+    for k in 0..=samples {
+        let t = k as f64 * ts;
+        if t >= t_close - 1e-12 && matches!(ctrl.mode(), Mode::Manual { .. }) {
+            ctrl.set_mode(Mode::Auto)
+                .map_err(|e| RunError::Controller(e.to_string()))?;
+        }
+        let meas = if noise > 0.0 {
+            x[0] + normal.sample(&mut rng)
+        } else {
+            x[0]
+        };
+        let r = sc.file.command.eval(t);
+        let known = plant.known(t, meas);
+        let out = ctrl.step(meas, r, known, if k == 0 { 0.0 } else { ts });
+        if out.fault.is_some() {
+            summary.faults += 1;
+        }
+        let u = out.u();
+        if k % every == 0 || k == samples {
+            let mut sig = out.signals;
+            sig.x1 = x[0];
+            emit(
+                sink,
+                plant,
+                p,
+                t,
+                &x[..n],
+                &sig,
+                r,
+                !matches!(out.mode, Mode::Manual { .. }),
+            );
+            summary.rows += 1;
+        }
+        summary.segments += 1;
+        if k < samples {
+            for j in 0..substeps {
+                rk4_plant(plant, t + j as f64 * h, &mut x[..n], u, h);
+            }
+        }
+    }
+    Ok(summary)
+}

@@ -1,0 +1,691 @@
+//! Scenario files (TOML): schema, parsing and validation. The schema is documented in
+//! `docs/scenarios.md`; unknown fields are errors.
+
+use std::fmt;
+use std::path::Path;
+
+use dzctl_core::{InitialState, ParamError, Params};
+use serde::{Deserialize, Serialize};
+
+use crate::command::Command;
+use crate::integrate::{Method, Tolerances};
+use crate::plant::reactor::VolumeModel;
+use crate::plant::{BatchReactor, MassSpringDamper, Plant};
+use crate::signal::Signal;
+
+/// A whole scenario as written in the file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Short name, used for output file names.
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// The plant.
+    pub plant: PlantSpec,
+    /// Observer parameters and initial states.
+    pub observer: ObserverSpec,
+    /// Controller parameters and initial states.
+    pub controller: ControllerSpec,
+    /// The open-loop phase at the start.
+    #[serde(default)]
+    pub open_loop: OpenLoopSpec,
+    /// The command r(t).
+    pub command: Command,
+    /// Horizon, output and integrator settings.
+    pub simulation: SimulationSpec,
+    /// Sensor model (sampled-data runs only).
+    #[serde(default)]
+    pub sensor: SensorSpec,
+    /// Thresholds of the claims report.
+    #[serde(default)]
+    pub claims: ClaimsSpec,
+}
+
+/// The plant and its parameters.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum PlantSpec {
+    /// The batch reactor of eqs. (98)–(101).
+    Reactor {
+        /// τ_v (min).
+        tau_v: f64,
+        /// C̄_bi (mol/L).
+        c_bi_mean: f64,
+        /// A_cbi (relative).
+        a_cbi: f64,
+        /// τ_cbi (min).
+        tau_cbi: f64,
+        /// Initial volume v(t0) (L).
+        v0: f64,
+        /// `integrated` (dv/dt = Q_bf) or `constant`.
+        #[serde(default = "default_volume")]
+        volume: VolumeModel,
+        /// C_im, the known C_bi (defaults to `c_bi_mean`).
+        c_im: Option<f64>,
+        /// v_m, the known volume (defaults to `v0`).
+        v_m: Option<f64>,
+        /// C_b(t0) = x1(t0) (mol/L).
+        c_b0: f64,
+        /// Q_bf(t0) = x2(t0) (L/min).
+        q_bf0: f64,
+        /// δ_1a(t), added to eq. (98a).
+        #[serde(default = "zero_signal")]
+        delta_1a: Signal,
+        /// δ_2b(t), added to eq. (98c).
+        #[serde(default = "zero_signal")]
+        delta_2b: Signal,
+    },
+    /// A mass–spring–damper (Remark 1).
+    MassSpringDamper {
+        /// Mass (kg).
+        mass: f64,
+        /// Stiffness (N/m), unknown to the controller.
+        stiffness: f64,
+        /// Damping (N·s/m), unknown to the controller.
+        damping: f64,
+        /// External force d(t) (N).
+        #[serde(default = "zero_signal")]
+        disturbance: Signal,
+        /// Initial position (m).
+        x1_0: f64,
+        /// Initial velocity (m/s).
+        x2_0: f64,
+    },
+}
+
+fn default_volume() -> VolumeModel {
+    VolumeModel::Integrated
+}
+fn zero_signal() -> Signal {
+    Signal::Zero
+}
+
+/// Observer parameters (Theorem 1) and initial states.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObserverSpec {
+    /// ε.
+    pub eps: f64,
+    /// k_o.
+    pub k_o: f64,
+    /// a_2.
+    pub a_2: f64,
+    /// γ_a.
+    pub gamma_a: f64,
+    /// γ_b.
+    pub gamma_b: f64,
+    /// b_m, the known control gain.
+    pub b_m: f64,
+    /// x̂1(t0); defaults to the plant's x1(t0).
+    pub x1_hat0: Option<f64>,
+    /// x̂2(t0).
+    #[serde(default)]
+    pub x2_hat0: f64,
+    /// θ̂(t0).
+    #[serde(default)]
+    pub theta_hat0: [f64; 2],
+}
+
+/// How the controller's own states start when the loop closes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StartPolicy {
+    /// Reference model at rest at x̂1 and T_1f = T_1 at the closure.
+    Bumpless,
+    /// Reference model and T_1f run from t0 with the initial values given.
+    FromT0,
+}
+
+/// Controller parameters (Theorem 2) and initial states.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSpec {
+    /// k_c1.
+    pub k_c1: f64,
+    /// k_c2.
+    pub k_c2: f64,
+    /// τ_T1.
+    pub tau_t1: f64,
+    /// k_f.
+    pub k_f: f64,
+    /// a_m, the reference-model pole.
+    pub a_m: f64,
+    /// u_min.
+    pub u_min: f64,
+    /// u_max.
+    pub u_max: f64,
+    /// Floor of −f_1a in the division of eq. (67).
+    #[serde(default = "default_floor")]
+    pub f1a_floor: f64,
+    /// How the reference model and T_1f start.
+    #[serde(default = "default_start")]
+    pub start: StartPolicy,
+    /// T_1f(t0) (used with `from_t0`).
+    #[serde(default)]
+    pub t1f0: f64,
+    /// z1(t0) (used with `from_t0`; defaults to x̂1(t0)).
+    pub z1_0: Option<f64>,
+    /// y_d(t0) (used with `from_t0`; defaults to x̂1(t0)).
+    pub y_d0: Option<f64>,
+    /// β2 of the proof, for the condition report (None: the weakest, β2 → 1).
+    pub beta2: Option<f64>,
+}
+
+fn default_floor() -> f64 {
+    1e-6
+}
+fn default_start() -> StartPolicy {
+    StartPolicy::Bumpless
+}
+
+/// The open-loop phase `[0, duration)` with constant input `u`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct OpenLoopSpec {
+    /// Duration (time units of the plant); 0 closes the loop at t0.
+    #[serde(default)]
+    pub duration: f64,
+    /// Applied input during the phase.
+    #[serde(default)]
+    pub u: f64,
+}
+
+/// Integrator method names in files.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MethodName {
+    /// Variable-order BDF.
+    Bdf,
+    /// TR-BDF2.
+    TrBdf2,
+    /// ESDIRK3(4).
+    Esdirk34,
+    /// Tsitouras 5(4) (explicit).
+    Tsit45,
+}
+
+impl From<MethodName> for Method {
+    fn from(m: MethodName) -> Self {
+        match m {
+            MethodName::Bdf => Method::Bdf,
+            MethodName::TrBdf2 => Method::TrBdf2,
+            MethodName::Esdirk34 => Method::Esdirk34,
+            MethodName::Tsit45 => Method::Tsit45,
+        }
+    }
+}
+
+/// Horizon, output sampling and integrator settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSpec {
+    /// Final time.
+    pub horizon: f64,
+    /// Spacing of recorded rows.
+    pub output_dt: f64,
+    /// Integrator.
+    #[serde(default = "default_method")]
+    pub method: MethodName,
+    /// Relative tolerance.
+    #[serde(default = "default_rtol")]
+    pub rtol: f64,
+    /// Absolute tolerance.
+    #[serde(default = "default_atol")]
+    pub atol: f64,
+    /// Sampled-data controller with this sample time (zero-order hold); absent: continuous.
+    pub sample_time: Option<f64>,
+    /// Largest RK4 step of the plant between samples (sampled-data runs).
+    #[serde(default = "default_plant_step")]
+    pub plant_max_step: f64,
+}
+
+fn default_method() -> MethodName {
+    MethodName::Bdf
+}
+fn default_rtol() -> f64 {
+    1e-8
+}
+fn default_atol() -> f64 {
+    1e-12
+}
+fn default_plant_step() -> f64 {
+    1e-3
+}
+
+/// Measurement noise, applied at each controller sample.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct SensorSpec {
+    /// Standard deviation of additive Gaussian noise on x1 (0: none).
+    #[serde(default)]
+    pub noise_std: f64,
+    /// Seed of the noise.
+    #[serde(default)]
+    pub seed: u64,
+}
+
+/// Thresholds used by the claims report; each is documented in `docs/claims.md`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClaimsSpec {
+    /// Time after the loop closes from which "converges to and stays" claims are judged.
+    #[serde(default = "default_settle")]
+    pub settle_time: f64,
+    /// A u reversal counts for chattering when it exceeds this fraction of `u_max − u_min`.
+    #[serde(default = "default_chatter_amp")]
+    pub chatter_amplitude: f64,
+    /// Largest number of such reversals per time unit that is "no chattering".
+    #[serde(default = "default_chatter_rate")]
+    pub chatter_max_rate: f64,
+    /// Largest fraction of closed-loop time with `u_nc` outside the limits that is "few moments".
+    #[serde(default = "default_sat_fraction")]
+    pub saturation_max_fraction: f64,
+    /// Bound on `|x1 − y_d|` after settling that is "small"; default `2ε` (sum of the bands).
+    pub tracking_bound: Option<f64>,
+    /// Relative slack on band membership (round-off of the integrator).
+    #[serde(default = "default_band_slack")]
+    pub band_slack: f64,
+}
+
+fn default_settle() -> f64 {
+    1.0
+}
+fn default_chatter_amp() -> f64 {
+    0.01
+}
+fn default_chatter_rate() -> f64 {
+    2.0
+}
+fn default_sat_fraction() -> f64 {
+    0.05
+}
+fn default_band_slack() -> f64 {
+    1e-6
+}
+
+impl Default for ClaimsSpec {
+    fn default() -> Self {
+        Self {
+            settle_time: default_settle(),
+            chatter_amplitude: default_chatter_amp(),
+            chatter_max_rate: default_chatter_rate(),
+            saturation_max_fraction: default_sat_fraction(),
+            tracking_bound: None,
+            band_slack: default_band_slack(),
+        }
+    }
+}
+
+/// A rejected scenario: which field and why.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScenarioError {
+    /// The file, when known.
+    pub file: Option<String>,
+    /// Dotted path of the field (e.g. `observer.eps`), or empty for a syntax error.
+    pub field: String,
+    /// What is wrong, with the value.
+    pub message: String,
+}
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if let Some(file) = &self.file {
+            write!(f, "{file}: ")?;
+        }
+        if self.field.is_empty() {
+            write!(f, "{}", self.message)
+        } else {
+            write!(f, "{}: {}", self.field, self.message)
+        }
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+fn serr(field: impl Into<String>, message: impl Into<String>) -> ScenarioError {
+    ScenarioError {
+        file: None,
+        field: field.into(),
+        message: message.into(),
+    }
+}
+
+/// The plant of a scenario, built.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PlantModel {
+    /// Batch reactor.
+    Reactor(BatchReactor),
+    /// Mass–spring–damper.
+    MassSpringDamper(MassSpringDamper),
+}
+
+impl PlantModel {
+    /// The plant as a trait object.
+    #[must_use]
+    pub fn as_plant(&self) -> &dyn Plant {
+        match self {
+            PlantModel::Reactor(r) => r,
+            PlantModel::MassSpringDamper(m) => m,
+        }
+    }
+}
+
+/// A validated scenario, ready to run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    /// What the file said (kept for the record and for sweeps).
+    pub file: ScenarioFile,
+    /// The plant.
+    pub plant: PlantModel,
+    /// Observer and controller parameters.
+    pub params: Params,
+    /// Observer and controller initial states.
+    pub init: InitialState,
+    /// Integrator tolerances.
+    pub tol: Tolerances,
+}
+
+impl Scenario {
+    /// Parses and validates TOML text.
+    ///
+    /// # Errors
+    /// A [`ScenarioError`] for syntax errors, unknown fields, wrong types and invalid values.
+    pub fn from_toml_str(text: &str) -> Result<Self, ScenarioError> {
+        let file: ScenarioFile = toml::from_str(text).map_err(|e| {
+            let msg = e.message().to_string();
+            let loc = e
+                .span()
+                .map(|s| {
+                    let line = text[..s.start].matches('\n').count() + 1;
+                    format!("line {line}: ")
+                })
+                .unwrap_or_default();
+            serr("", format!("{loc}{msg}"))
+        })?;
+        Self::from_file(file)
+    }
+
+    /// Reads, parses and validates a file; errors carry the file name.
+    ///
+    /// # Errors
+    /// As [`Scenario::from_toml_str`], or the file cannot be read.
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+            file: Some(name.clone()),
+            field: String::new(),
+            message: format!("cannot read: {e}"),
+        })?;
+        Self::from_toml_str(&text).map_err(|mut e| {
+            e.file = Some(name);
+            e
+        })
+    }
+
+    /// Validates an already-parsed file.
+    ///
+    /// # Errors
+    /// A [`ScenarioError`] naming the field.
+    pub fn from_file(file: ScenarioFile) -> Result<Self, ScenarioError> {
+        let plant = build_plant(&file.plant)?;
+        let o = &file.observer;
+        let c = &file.controller;
+        let params = Params {
+            eps: o.eps,
+            k_o: o.k_o,
+            a_2: o.a_2,
+            gamma_a: o.gamma_a,
+            gamma_b: o.gamma_b,
+            k_c1: c.k_c1,
+            k_c2: c.k_c2,
+            tau_t1: c.tau_t1,
+            k_f: c.k_f,
+            a_m: c.a_m,
+            b_m: o.b_m,
+            u_min: c.u_min,
+            u_max: c.u_max,
+            f1a_floor: c.f1a_floor,
+        };
+        params.validate().map_err(param_field)?;
+        let x1_0 = plant.as_plant().initial_state()[0];
+        let x1_hat0 = o.x1_hat0.unwrap_or(x1_0);
+        let init = InitialState {
+            x1_hat: x1_hat0,
+            x2_hat: o.x2_hat0,
+            theta_hat: o.theta_hat0,
+            t1f: c.t1f0,
+            z1: c.z1_0.unwrap_or(x1_hat0),
+            y_d: c.y_d0.unwrap_or(x1_hat0),
+        };
+        init.validate().map_err(init_field)?;
+        if let Some(b2) = c.beta2 {
+            if !(b2 > 0.0 && b2 < 1.0) {
+                return Err(serr(
+                    "controller.beta2",
+                    format!("beta2 = {b2} must lie in (0, 1)"),
+                ));
+            }
+        }
+        let s = &file.simulation;
+        pos("simulation.horizon", s.horizon)?;
+        pos("simulation.output_dt", s.output_dt)?;
+        pos("simulation.rtol", s.rtol)?;
+        pos("simulation.atol", s.atol)?;
+        pos("simulation.plant_max_step", s.plant_max_step)?;
+        if let Some(ts) = s.sample_time {
+            pos("simulation.sample_time", ts)?;
+            if ts > s.horizon {
+                return Err(serr(
+                    "simulation.sample_time",
+                    format!("sample_time = {ts} exceeds the horizon {}", s.horizon),
+                ));
+            }
+        }
+        if s.horizon / s.output_dt > 5.0e7 {
+            return Err(serr(
+                "simulation.output_dt",
+                format!(
+                    "output_dt = {} gives {:.0} rows over the horizon; at most 5e7",
+                    s.output_dt,
+                    s.horizon / s.output_dt
+                ),
+            ));
+        }
+        let ol = &file.open_loop;
+        nonneg("open_loop.duration", ol.duration)?;
+        if ol.duration >= s.horizon {
+            return Err(serr(
+                "open_loop.duration",
+                format!(
+                    "open_loop.duration = {} is not before the horizon {}",
+                    ol.duration, s.horizon
+                ),
+            ));
+        }
+        if ol.duration > 0.0 {
+            params
+                .check_input("open_loop.u", ol.u)
+                .map_err(|e| serr("open_loop.u", e.to_string()))?;
+        }
+        file.command
+            .validate()
+            .map_err(|e| serr(format!("command.{}", e.field), e.message))?;
+        let sensor = &file.sensor;
+        nonneg("sensor.noise_std", sensor.noise_std)?;
+        if sensor.noise_std > 0.0 && s.sample_time.is_none() {
+            return Err(serr(
+                "sensor.noise_std",
+                "measurement noise needs a sampled-data run: set simulation.sample_time",
+            ));
+        }
+        let cl = &file.claims;
+        nonneg("claims.settle_time", cl.settle_time)?;
+        pos("claims.chatter_amplitude", cl.chatter_amplitude)?;
+        nonneg("claims.chatter_max_rate", cl.chatter_max_rate)?;
+        nonneg("claims.saturation_max_fraction", cl.saturation_max_fraction)?;
+        nonneg("claims.band_slack", cl.band_slack)?;
+        if let Some(b) = cl.tracking_bound {
+            pos("claims.tracking_bound", b)?;
+        }
+        let tol = Tolerances {
+            rtol: s.rtol,
+            atol: s.atol,
+        };
+        Ok(Self {
+            file,
+            plant,
+            params,
+            init,
+            tol,
+        })
+    }
+
+    /// The same scenario run by the sampled-data controller with sample time `ts`.
+    ///
+    /// # Errors
+    /// `ts` not a finite positive number, or above the horizon.
+    pub fn with_sample_time(&self, ts: f64) -> Result<Self, ScenarioError> {
+        let mut file = self.file.clone();
+        file.simulation.sample_time = Some(ts);
+        Self::from_file(file)
+    }
+
+    /// Time at which the loop closes.
+    #[must_use]
+    pub fn t_close(&self) -> f64 {
+        self.file.open_loop.duration
+    }
+}
+
+fn param_field(e: ParamError) -> ScenarioError {
+    let section = match e.field {
+        "eps" | "k_o" | "a_2" | "gamma_a" | "gamma_b" | "b_m" => "observer",
+        _ => "controller",
+    };
+    serr(format!("{section}.{}", e.field), e.to_string())
+}
+
+fn init_field(e: ParamError) -> ScenarioError {
+    let field = match e.field {
+        "x1_hat" => "observer.x1_hat0",
+        "x2_hat" => "observer.x2_hat0",
+        "theta_hat[0]" | "theta_hat[1]" => "observer.theta_hat0",
+        "t1f" => "controller.t1f0",
+        "z1" => "controller.z1_0",
+        _ => "controller.y_d0",
+    };
+    serr(field, e.to_string())
+}
+
+fn pos(field: &str, v: f64) -> Result<(), ScenarioError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(serr(
+            field,
+            format!("{field} = {v} must be a finite number > 0"),
+        ))
+    }
+}
+
+fn nonneg(field: &str, v: f64) -> Result<(), ScenarioError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(serr(
+            field,
+            format!("{field} = {v} must be a finite number >= 0"),
+        ))
+    }
+}
+
+fn finite(field: &str, v: f64) -> Result<(), ScenarioError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(serr(field, format!("{field} = {v} is not finite")))
+    }
+}
+
+fn signal(field: &str, s: &Signal) -> Result<(), ScenarioError> {
+    s.validate()
+        .map_err(|e| serr(format!("{field}.{}", e.field), e.message))
+}
+
+fn build_plant(spec: &PlantSpec) -> Result<PlantModel, ScenarioError> {
+    match spec {
+        PlantSpec::Reactor {
+            tau_v,
+            c_bi_mean,
+            a_cbi,
+            tau_cbi,
+            v0,
+            volume,
+            c_im,
+            v_m,
+            c_b0,
+            q_bf0,
+            delta_1a,
+            delta_2b,
+        } => {
+            pos("plant.tau_v", *tau_v)?;
+            pos("plant.c_bi_mean", *c_bi_mean)?;
+            finite("plant.a_cbi", *a_cbi)?;
+            if a_cbi.abs() >= 1.0 {
+                return Err(serr(
+                    "plant.a_cbi",
+                    format!("a_cbi = {a_cbi} must satisfy |a_cbi| < 1 (C_bi stays positive)"),
+                ));
+            }
+            pos("plant.tau_cbi", *tau_cbi)?;
+            pos("plant.v0", *v0)?;
+            let c_im = c_im.unwrap_or(*c_bi_mean);
+            pos("plant.c_im", c_im)?;
+            let v_m = v_m.unwrap_or(*v0);
+            pos("plant.v_m", v_m)?;
+            nonneg("plant.c_b0", *c_b0)?;
+            finite("plant.q_bf0", *q_bf0)?;
+            signal("plant.delta_1a", delta_1a)?;
+            signal("plant.delta_2b", delta_2b)?;
+            Ok(PlantModel::Reactor(BatchReactor {
+                tau_v: *tau_v,
+                c_bi_mean: *c_bi_mean,
+                a_cbi: *a_cbi,
+                tau_cbi: *tau_cbi,
+                c_im,
+                v_m,
+                volume: *volume,
+                c_b0: *c_b0,
+                q_bf0: *q_bf0,
+                v0: *v0,
+                delta_1a: delta_1a.clone(),
+                delta_2b: delta_2b.clone(),
+            }))
+        }
+        PlantSpec::MassSpringDamper {
+            mass,
+            stiffness,
+            damping,
+            disturbance,
+            x1_0,
+            x2_0,
+        } => {
+            pos("plant.mass", *mass)?;
+            finite("plant.stiffness", *stiffness)?;
+            finite("plant.damping", *damping)?;
+            signal("plant.disturbance", disturbance)?;
+            finite("plant.x1_0", *x1_0)?;
+            finite("plant.x2_0", *x2_0)?;
+            Ok(PlantModel::MassSpringDamper(MassSpringDamper {
+                mass: *mass,
+                stiffness: *stiffness,
+                damping: *damping,
+                disturbance: disturbance.clone(),
+                x1_0: *x1_0,
+                x2_0: *x2_0,
+            }))
+        }
+    }
+}

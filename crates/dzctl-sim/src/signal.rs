@@ -1,0 +1,224 @@
+//! Time signals used by scenarios: modelling errors, the acid trajectory of case 2, commands.
+
+use serde::{Deserialize, Serialize};
+
+/// A scalar function of time.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Signal {
+    /// Always zero.
+    Zero,
+    /// A constant.
+    Constant {
+        /// The value.
+        value: f64,
+    },
+    /// `offset + amplitude·sin(2π t/period + phase)`.
+    Sine {
+        /// Mean value.
+        #[serde(default)]
+        offset: f64,
+        /// Amplitude.
+        amplitude: f64,
+        /// Period (min).
+        period: f64,
+        /// Phase (rad).
+        #[serde(default)]
+        phase: f64,
+    },
+    /// A C¹ (half-cosine) ramp from `from` at `t_start` to `to` at `t_end`, constant outside.
+    SmoothRamp {
+        /// Start time (min).
+        t_start: f64,
+        /// End time (min).
+        t_end: f64,
+        /// Value up to `t_start`.
+        from: f64,
+        /// Value from `t_end` on.
+        to: f64,
+    },
+    /// Piecewise-linear interpolation of a table; constant beyond its ends.
+    Table {
+        /// Strictly increasing times (min).
+        t: Vec<f64>,
+        /// Values at those times.
+        value: Vec<f64>,
+    },
+}
+
+/// A signal that cannot be used, with the reason.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SignalError {
+    /// Which part of the signal.
+    pub field: &'static str,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl Signal {
+    /// The value at time `t`.
+    #[must_use]
+    pub fn eval(&self, t: f64) -> f64 {
+        match self {
+            Signal::Zero => 0.0,
+            Signal::Constant { value } => *value,
+            Signal::Sine {
+                offset,
+                amplitude,
+                period,
+                phase,
+            } => offset + amplitude * (2.0 * std::f64::consts::PI * t / period + phase).sin(),
+            Signal::SmoothRamp {
+                t_start,
+                t_end,
+                from,
+                to,
+            } => {
+                if t <= *t_start {
+                    *from
+                } else if t >= *t_end {
+                    *to
+                } else {
+                    let s = (t - t_start) / (t_end - t_start);
+                    from + (to - from) * 0.5 * (1.0 - (std::f64::consts::PI * s).cos())
+                }
+            }
+            Signal::Table { t: ts, value } => interpolate(ts, value, t),
+        }
+    }
+
+    /// Times where the signal or its derivative jumps (integration stops there).
+    #[must_use]
+    pub fn breakpoints(&self) -> Vec<f64> {
+        match self {
+            Signal::SmoothRamp { t_start, t_end, .. } => vec![*t_start, *t_end],
+            Signal::Table { t, .. } => t.clone(),
+            _ => Vec::new(),
+        }
+    }
+
+    /// Checks the signal's numbers.
+    ///
+    /// # Errors
+    /// Non-finite values, a non-positive period, `t_end ≤ t_start`, or a table that is empty,
+    /// of mismatched lengths or not strictly increasing in time.
+    pub fn validate(&self) -> Result<(), SignalError> {
+        let err = |field, message: String| Err(SignalError { field, message });
+        let fin = |field: &'static str, v: f64| -> Result<(), SignalError> {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(SignalError {
+                    field,
+                    message: format!("{field} = {v} is not finite"),
+                })
+            }
+        };
+        match self {
+            Signal::Zero => Ok(()),
+            Signal::Constant { value } => fin("value", *value),
+            Signal::Sine {
+                offset,
+                amplitude,
+                period,
+                phase,
+            } => {
+                fin("offset", *offset)?;
+                fin("amplitude", *amplitude)?;
+                fin("phase", *phase)?;
+                fin("period", *period)?;
+                if *period <= 0.0 {
+                    return err("period", format!("period = {period} must be > 0"));
+                }
+                Ok(())
+            }
+            Signal::SmoothRamp {
+                t_start,
+                t_end,
+                from,
+                to,
+            } => {
+                fin("t_start", *t_start)?;
+                fin("t_end", *t_end)?;
+                fin("from", *from)?;
+                fin("to", *to)?;
+                if t_end <= t_start {
+                    return err(
+                        "t_end",
+                        format!("t_end = {t_end} must be greater than t_start = {t_start}"),
+                    );
+                }
+                Ok(())
+            }
+            Signal::Table { t, value } => validate_table(t, value, "t", "value"),
+        }
+    }
+}
+
+/// Checks a (time, value) table: non-empty, equal lengths, finite, strictly increasing times.
+///
+/// # Errors
+/// A [`SignalError`] naming the column and the first offending entry.
+pub fn validate_table(
+    t: &[f64],
+    v: &[f64],
+    t_name: &'static str,
+    v_name: &'static str,
+) -> Result<(), SignalError> {
+    if t.is_empty() {
+        return Err(SignalError {
+            field: t_name,
+            message: format!("{t_name} is empty"),
+        });
+    }
+    if t.len() != v.len() {
+        return Err(SignalError {
+            field: v_name,
+            message: format!(
+                "{t_name} has {} entries but {v_name} has {}",
+                t.len(),
+                v.len()
+            ),
+        });
+    }
+    for (i, (&ti, &vi)) in t.iter().zip(v).enumerate() {
+        if !ti.is_finite() {
+            return Err(SignalError {
+                field: t_name,
+                message: format!("{t_name}[{i}] = {ti} is not finite"),
+            });
+        }
+        if !vi.is_finite() {
+            return Err(SignalError {
+                field: v_name,
+                message: format!("{v_name}[{i}] = {vi} is not finite"),
+            });
+        }
+        if i > 0 && ti <= t[i - 1] {
+            return Err(SignalError {
+                field: t_name,
+                message: format!(
+                    "{t_name} must be strictly increasing: {t_name}[{i}] = {ti} follows {}",
+                    t[i - 1]
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Piecewise-linear interpolation, constant beyond the ends. `ts` must be sorted and non-empty.
+#[must_use]
+pub fn interpolate(ts: &[f64], vs: &[f64], t: f64) -> f64 {
+    if t <= ts[0] {
+        return vs[0];
+    }
+    let n = ts.len();
+    if t >= ts[n - 1] {
+        return vs[n - 1];
+    }
+    let i = ts.partition_point(|&x| x <= t);
+    let (t0, t1) = (ts[i - 1], ts[i]);
+    let w = (t - t0) / (t1 - t0);
+    vs[i - 1] + w * (vs[i] - vs[i - 1])
+}

@@ -1,0 +1,133 @@
+//! `dzctl`: reproduce the paper's simulations, run and check scenarios, run Monte-Carlo sweeps.
+//!
+//! Exit codes: 0 success; 1 a run or an output failed; 2 invalid input (arguments, scenario or
+//! sweep file). A claim that does not hold is reported, not an error.
+
+mod error;
+mod output;
+mod paper;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use clap::{Parser, Subcommand};
+use dzctl_sim::scenario::Scenario;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use error::CliError;
+
+/// Observer-based adaptive control with dead-zone Lyapunov functions (Rincón, Restrepo & Hoyos 2021).
+#[derive(Parser, Debug)]
+#[command(name = "dzctl", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run both paper cases (and the labelled variant of case 1) and write every time series,
+    /// figure and claims report.
+    Reproduce {
+        /// Output folder.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+    },
+    /// Run one scenario file and write its time series, figures and claims report.
+    Run {
+        /// The scenario (TOML; schema in docs/scenarios.md).
+        scenario: PathBuf,
+        /// Output folder (default: out/<scenario name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Use the sampled-data controller with this sample time (zero-order hold).
+        #[arg(long)]
+        sample_time: Option<f64>,
+    },
+    /// Validate a scenario file and print the theorems' condition report.
+    Check {
+        /// The scenario (TOML).
+        scenario: PathBuf,
+    },
+}
+
+fn spinner() -> ProgressBar {
+    let pb = ProgressBar::new_spinner();
+    pb.set_style(
+        ProgressStyle::with_template("{spinner} {elapsed} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+    );
+    pb.enable_steady_tick(Duration::from_millis(120));
+    pb
+}
+
+fn load(path: &std::path::Path) -> Result<Scenario, CliError> {
+    Scenario::load(path).map_err(|e| CliError::Input(e.to_string()))
+}
+
+fn cmd_run(scenario: PathBuf, out: Option<PathBuf>, ts: Option<f64>) -> Result<(), CliError> {
+    let mut sc = load(&scenario)?;
+    if let Some(ts) = ts {
+        sc = sc.with_sample_time(ts).map_err(|mut e| {
+            e.file = Some(scenario.display().to_string());
+            CliError::Input(e.to_string())
+        })?;
+    }
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&sc.file.name));
+    let pb = spinner();
+    let w = output::run_and_write(&sc, &dir, &|m| pb.set_message(m.to_string()))?;
+    pb.finish_and_clear();
+    println!(
+        "{}: {} of {} claims hold; wrote {} files to {}",
+        sc.file.name,
+        w.report.holding(),
+        w.report.claims.len(),
+        w.files.len(),
+        dir.display()
+    );
+    for c in &w.report.claims {
+        println!("  [{}] {}", if c.holds { "holds" } else { "FAILS" }, c.id);
+    }
+    let _ = w.summary;
+    Ok(())
+}
+
+fn cmd_check(scenario: PathBuf) -> Result<(), CliError> {
+    let sc = load(&scenario)?;
+    println!("{}: valid", scenario.display());
+    let report = dzctl_core::condition_report(&sc.params, sc.file.controller.beta2, None);
+    println!("sufficient conditions (informative; the run does not depend on them):");
+    for c in report.all() {
+        let v = match c.verdict {
+            dzctl_core::Verdict::Holds => "holds",
+            dzctl_core::Verdict::Fails => "FAILS",
+            dzctl_core::Verdict::Unknown => "unknown until a run gives the range of f_1a",
+        };
+        println!(
+            "  {}: value {:e}, bound {:e}: {v}",
+            c.statement, c.value, c.bound
+        );
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let res = match cli.command {
+        Command::Reproduce { out } => paper::reproduce(&out),
+        Command::Run {
+            scenario,
+            out,
+            sample_time,
+        } => cmd_run(scenario, out, sample_time),
+        Command::Check { scenario } => cmd_check(scenario),
+    };
+    match res {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("dzctl: error: {e}");
+            ExitCode::from(e.exit_code() as u8)
+        }
+    }
+}

@@ -1,0 +1,69 @@
+//! Writing a run's outputs: the CSV time series, the figures and the claims report.
+
+use std::path::{Path, PathBuf};
+
+use dzctl_sim::claims::{evaluate, metrics_config, to_markdown, ClaimsReport};
+use dzctl_sim::figures::{write_figures, FigureContext};
+use dzctl_sim::metrics::MetricsAccumulator;
+use dzctl_sim::record::Trace;
+use dzctl_sim::run::{run, RunSummary};
+use dzctl_sim::scenario::Scenario;
+
+use crate::error::CliError;
+
+/// What one scenario run wrote.
+pub struct Written {
+    /// The claims report.
+    pub report: ClaimsReport,
+    /// Files written.
+    pub files: Vec<PathBuf>,
+    /// The run's summary.
+    pub summary: RunSummary,
+}
+
+/// Runs `sc` and writes `timeseries.csv`, `observer.{png,svg}`, `controller.{png,svg}`,
+/// `claims.md` and `claims.json` into `dir`.
+pub fn run_and_write(
+    sc: &Scenario,
+    dir: &Path,
+    progress: &dyn Fn(&str),
+) -> Result<Written, CliError> {
+    std::fs::create_dir_all(dir).map_err(|e| CliError::io(dir, &e))?;
+    let plant = sc.plant.as_plant();
+    let mut sink = (
+        Trace::new(plant.extra_names(), 1),
+        MetricsAccumulator::new(metrics_config(sc)),
+    );
+    progress(&format!("{}: simulating", sc.file.name));
+    let summary =
+        run(sc, &mut sink).map_err(|e| CliError::Run(format!("{}: {e}", sc.file.name)))?;
+    let (trace, acc) = sink;
+    let report = evaluate(sc, &acc.finish());
+    let mut files = Vec::new();
+    let csv = dir.join("timeseries.csv");
+    trace.write_csv(&csv).map_err(CliError::Run)?;
+    files.push(csv);
+    progress(&format!("{}: plotting", sc.file.name));
+    let ctx = FigureContext {
+        name: &sc.file.name,
+        units: plant.units(),
+        eps: sc.params.eps,
+        a_2: sc.params.a_2,
+        t_close: sc.t_close(),
+        u_limits: (sc.params.u_min, sc.params.u_max),
+        detail: 2.0,
+    };
+    files.extend(write_figures(&trace, &ctx, dir).map_err(|e| CliError::Run(e.to_string()))?);
+    let md = dir.join("claims.md");
+    std::fs::write(&md, to_markdown(&report)).map_err(|e| CliError::io(&md, &e))?;
+    files.push(md);
+    let js = dir.join("claims.json");
+    let text = serde_json::to_string_pretty(&report).map_err(|e| CliError::Run(e.to_string()))?;
+    std::fs::write(&js, text).map_err(|e| CliError::io(&js, &e))?;
+    files.push(js);
+    Ok(Written {
+        report,
+        files,
+        summary,
+    })
+}
