@@ -3,9 +3,12 @@
 //! Exit codes: 0 success; 1 a run or an output failed; 2 invalid input (arguments, scenario or
 //! sweep file). A claim that does not hold is reported, not an error.
 
+mod bench_cmd;
 mod error;
 mod output;
 mod paper;
+mod study_cmd;
+mod sweep_cmd;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -50,9 +53,18 @@ enum Command {
         /// The scenario (TOML).
         scenario: PathBuf,
     },
+    /// Run a Monte-Carlo sweep (parallel; shardable with --shard K/N).
+    Sweep(sweep_cmd::SweepArgs),
+    /// Combine the outputs of sweep shards into one summary.
+    SweepMerge(sweep_cmd::MergeArgs),
+    /// Time whole scenario runs in-process (median of repeats).
+    Bench(bench_cmd::BenchArgs),
+    /// Run scenarios with the sampled-data controller over a range of sample times.
+    SamplingStudy(study_cmd::StudyArgs),
 }
 
-fn spinner() -> ProgressBar {
+/// A spinner on stderr (hidden when stderr is not a terminal).
+pub fn spinner() -> ProgressBar {
     let pb = ProgressBar::new_spinner();
     pb.set_style(
         ProgressStyle::with_template("{spinner} {elapsed} {msg}")
@@ -62,7 +74,8 @@ fn spinner() -> ProgressBar {
     pb
 }
 
-fn load(path: &std::path::Path) -> Result<Scenario, CliError> {
+/// Loads a scenario, mapping errors to exit code 2.
+pub fn load(path: &std::path::Path) -> Result<Scenario, CliError> {
     Scenario::load(path).map_err(|e| CliError::Input(e.to_string()))
 }
 
@@ -122,6 +135,10 @@ fn main() -> ExitCode {
             sample_time,
         } => cmd_run(scenario, out, sample_time),
         Command::Check { scenario } => cmd_check(scenario),
+        Command::Sweep(a) => sweep_cmd::run(a),
+        Command::SweepMerge(a) => sweep_cmd::merge(a),
+        Command::Bench(a) => bench_cmd::run(a),
+        Command::SamplingStudy(a) => study_cmd::run(a),
     };
     match res {
         Ok(()) => ExitCode::SUCCESS,
