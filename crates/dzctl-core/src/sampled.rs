@@ -31,8 +31,9 @@
 //! A non-finite measurement, command, known term or sample time is a [`Fault`]: the states are
 //! not touched, the output holds the last applied `u` for [`Options::fault_hold_samples`]
 //! consecutive faulty samples, then switches to [`Options::fault_fallback_u`]. The elapsed time
-//! is accumulated and integrated at the next valid sample (with the held input), which ends the
-//! fault. A non-finite state after integration or a non-finite `u_nc` is a fault of the same kind.
+//! is accumulated and integrated at the next valid sample, which ends the fault; each part of the
+//! gap with the input output over it (the held `u`, then the fallback or a new manual `u`). A
+//! non-finite state after integration or a non-finite `u_nc` is a fault of the same kind.
 //! The output `u` is always finite and within `[u_min, u_max]`. `step` never allocates or panics.
 
 use core::fmt;
@@ -136,6 +137,40 @@ impl Output {
     }
 }
 
+/// Most distinct inputs tracked over one gap of faulty samples; further changes of the input
+/// within the same gap are merged into the last segment.
+const MAX_SEGMENTS: usize = 4;
+
+/// The time since the last valid sample, split where the applied input changed.
+#[derive(Clone, Copy, Debug)]
+struct Gap {
+    dt: [f64; MAX_SEGMENTS],
+    u: [f64; MAX_SEGMENTS],
+    n: usize,
+}
+
+impl Gap {
+    const EMPTY: Self = Self {
+        dt: [0.0; MAX_SEGMENTS],
+        u: [0.0; MAX_SEGMENTS],
+        n: 0,
+    };
+
+    /// Adds an interval of length `dt > 0` over which `u` was applied.
+    fn push(&mut self, dt: f64, u: f64) {
+        if dt <= 0.0 {
+            return;
+        }
+        if self.n > 0 && (self.u[self.n - 1] == u || self.n == MAX_SEGMENTS) {
+            self.dt[self.n - 1] += dt;
+        } else {
+            self.dt[self.n] = dt;
+            self.u[self.n] = u;
+            self.n += 1;
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug)]
 struct Sample {
     x1: f64,
@@ -153,7 +188,7 @@ pub struct Controller {
     mode: Mode,
     prev: Option<Sample>,
     u_applied: f64,
-    pending_dt: f64,
+    gap: Gap,
     consecutive_faults: u32,
     cache: Option<(f64, EtdCoeffs, EtdCoeffs)>,
     last: Signals,
@@ -201,7 +236,7 @@ impl Controller {
             mode,
             prev: None,
             u_applied: u0,
-            pending_dt: 0.0,
+            gap: Gap::EMPTY,
             consecutive_faults: 0,
             cache: None,
             last,
@@ -262,9 +297,28 @@ impl Controller {
         let cur = Sample { x1, r, known };
         let mut next = self.state;
         if let Some(prev) = self.prev {
-            let h = self.pending_dt + dt;
-            if h > 0.0 {
-                self.advance(&mut next, &prev, &cur, h);
+            // The interval ending now was driven by the last output; earlier faulty intervals
+            // by what was output then. Each part is integrated with its own input, the
+            // measurement and known terms interpolated linearly across the whole gap.
+            self.gap.push(dt, self.u_applied);
+            let gap = self.gap;
+            let total: f64 = gap.dt[..gap.n].iter().sum();
+            let mut from = prev;
+            let mut elapsed = 0.0;
+            for i in 0..gap.n {
+                elapsed += gap.dt[i];
+                let to = if i + 1 == gap.n {
+                    cur
+                } else {
+                    let w = elapsed / total;
+                    Sample {
+                        x1: prev.x1 + w * (cur.x1 - prev.x1),
+                        r: prev.r,
+                        known: prev.known.lerp(&cur.known, w),
+                    }
+                };
+                self.advance(&mut next, &from, &to, gap.dt[i], gap.u[i]);
+                from = to;
             }
         }
         let manual_hold = matches!(self.mode, Mode::Manual { .. })
@@ -275,7 +329,7 @@ impl Controller {
         // Checked after the bumpless restart, which can overflow too (T_1f = T_1 divides by −f_1a).
         if !next.is_finite() {
             self.prev = Some(cur);
-            self.pending_dt = 0.0;
+            self.gap = Gap::EMPTY;
             return self.fault(Fault::State, 0.0);
         }
         let drive = match self.mode {
@@ -289,7 +343,7 @@ impl Controller {
         let (_, sig) = next.evaluate(&self.p, &inputs, drive);
         self.state = next;
         self.prev = Some(cur);
-        self.pending_dt = 0.0;
+        self.gap = Gap::EMPTY;
         if matches!(self.mode, Mode::Auto) && !sig.u_nc.is_finite() {
             self.last = sig;
             return self.fault(Fault::Control(sig.u_nc), 0.0);
@@ -307,7 +361,7 @@ impl Controller {
     }
 
     fn fault(&mut self, fault: Fault, dt: f64) -> Output {
-        self.pending_dt += dt;
+        self.gap.push(dt, self.u_applied);
         self.consecutive_faults = self.consecutive_faults.saturating_add(1);
         let fallback_active = matches!(self.mode, Mode::Auto)
             && self.consecutive_faults > self.opts.fault_hold_samples;
@@ -328,8 +382,8 @@ impl Controller {
         }
     }
 
-    /// Advances `st` over `h` with the applied input held (see the module docs).
-    fn advance(&mut self, st: &mut LoopState, prev: &Sample, cur: &Sample, h: f64) {
+    /// Advances `st` over `h` with the applied input `u` held (see the module docs).
+    fn advance(&mut self, st: &mut LoopState, prev: &Sample, cur: &Sample, h: f64, u: f64) {
         let p = self.p;
         let filters_run =
             matches!(self.mode, Mode::Auto) || self.opts.manual_filters == FilterPolicy::Run;
@@ -338,10 +392,7 @@ impl Controller {
         } else {
             FilterPolicy::Hold
         };
-        let drive = Drive::Manual {
-            u: self.u_applied,
-            filters,
-        };
+        let drive = Drive::Manual { u, filters };
         let (c_x2, c_t1f) = match self.cache {
             Some((hc, a, b)) if hc == h => (a, b),
             _ => {

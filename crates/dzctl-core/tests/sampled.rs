@@ -119,7 +119,6 @@ fn sampled_closed_loop(
     r: f64,
     dt: f64,
     t_end: f64,
-    mut each: impl FnMut(f64, &dzctl_core::Output, &[f64; 2]),
 ) -> ([f64; 2], LoopState) {
     let mut c = Controller::new(*p, init, Mode::Auto, Options::default()).unwrap();
     let mut x = x0;
@@ -129,7 +128,6 @@ fn sampled_closed_loop(
     for k in 0..=n {
         let t = k as f64 * dt;
         let out = c.step(x[0], r, plant.known(x[0]), dt);
-        each(t, &out, &x);
         if k < n {
             plant.advance_held(t, &mut x, out.u(), dt, sub);
         }
@@ -164,7 +162,7 @@ fn closed_loop_converges_at_first_order() {
     let dts = [4e-3, 2e-3, 1e-3, 5e-4];
     let mut errs = Vec::new();
     for dt in dts {
-        let (x, s) = sampled_closed_loop(&p, &plant, x0, init, r, dt, t_end, |_, _, _| {});
+        let (x, s) = sampled_closed_loop(&p, &plant, x0, init, r, dt, t_end);
         errs.push(max_abs_diff(&pack(&x, &s), &reference));
     }
     let ord = orders(&errs);
@@ -189,13 +187,13 @@ fn closed_loop_converges_at_first_order() {
 fn bounded_for_sample_times_far_above_tau_t1() {
     let p = case2();
     let plant = Reactor::new(0.05);
-    let t_end = 10.0;
+    let t_end: f64 = 10.0;
     // r steps from 0.01 to 0.013 at t = 5 min, as in Section 5's first case.
     let r_of = |t: f64| if t < 5.0 { 0.01 } else { 0.013 };
     for dt in [0.01, 0.05, 0.2] {
         let mut c = Controller::new(p, zero_init(), Mode::Auto, Options::default()).unwrap();
         let mut x = [0.0, 0.0];
-        let n = (t_end / dt as f64).round() as usize;
+        let n = (t_end / dt).round() as usize;
         let sub = ((dt / 2.5e-4f64).ceil() as usize).max(1);
         let mut worst_t1f = 0.0f64;
         let mut last = None;
@@ -226,9 +224,10 @@ fn bounded_for_sample_times_far_above_tau_t1() {
              x̂1 = {:.5}, y_d = {:.5}, e1 = {:.3e}, u = {:.4}",
             xe[0], sig.x1_hat, sig.y_d, sig.e1, sig.u
         );
-        // The fast filter settles within each sample: T_1f tracks T_1.
+        // The fast filter settles within each sample: T_1f tracks T_1. Measured 7.8e-3,
+        // 5.6e-3, 2.7e-3 for dt = 0.01, 0.05, 0.2.
         assert!(
-            worst_t1f < 0.05,
+            worst_t1f < 0.02,
             "dt = {dt}: T1f far from T1 ({worst_t1f:.3e})"
         );
     }
@@ -268,7 +267,7 @@ fn forward_euler_of_the_continuous_law_blows_up() {
     }
     println!("(c) forward Euler at dt = {dt}: blew up at {blew_up_at:?}");
     let (k, _) = blew_up_at.expect("forward Euler did not blow up");
-    // |−9|^k growth from T_1 ≈ 0.003: 1e6 is passed within ≈ 10 steps.
+    // |−9|^k growth from T_1 ≈ 0.013: 1e6 is passed within ≈ 10 steps (measured: step 8).
     assert!(k < 30);
 }
 
@@ -481,6 +480,79 @@ fn accumulated_time_is_integrated_on_recovery() {
     );
     assert!(max_abs_diff(&sa, &sb) <= 1e-15);
     assert!(max_abs_diff(&sa, &sc) > 1e-6);
+}
+
+/// After a fallback the gap since the last valid sample holds two inputs: the held u, then the
+/// fallback. The observer must integrate the input the plant actually received (Assumption 4:
+/// u is known). x̂2 obeys dx̂2/dt = −a_2 x̂2 + b_m u + f_2c, which the exponential integrator
+/// solves exactly for a piecewise-constant u, so x̂2 after recovery has a closed form.
+#[test]
+fn recovery_after_fallback_integrates_the_applied_inputs() {
+    let opts = Options {
+        fault_hold_samples: 3,
+        fault_fallback_u: Some(0.15),
+        ..Options::default()
+    };
+    let (mut c, u_last, x1) = warmed(opts);
+    let p = *c.params();
+    let x2_0 = c.state().observer.x2_hat;
+    let dt = 0.01;
+    let mut applied = vec![u_last]; // over [t_k, t_k+1]
+    for _ in 0..6 {
+        let out = c.step(f64::NAN, 0.01, good_known(x1), dt);
+        applied.push(out.u());
+    }
+    // each output applies until the next sample: the gap up to the recovery is 7 intervals
+    assert_eq!(
+        applied,
+        vec![u_last, u_last, u_last, u_last, 0.15, 0.15, 0.15]
+    );
+    let out = c.step(x1, 0.01, good_known(x1), dt);
+    assert!(out.fault.is_none());
+    let a = p.a_2;
+    let mut exact = x2_0;
+    for u in &applied {
+        let e = (-a * dt).exp();
+        exact = e * exact + p.b_m / a * u * (1.0 - e);
+    }
+    let got = c.state().observer.x2_hat;
+    let wrong = {
+        let e = (-a * 7.0 * dt).exp();
+        e * x2_0 + p.b_m / a * 0.15 * (1.0 - e)
+    };
+    println!(
+        "(d) recovery after fallback: x̂2 = {got:.6e}, exact for the applied inputs {exact:.6e}, \
+         with the fallback over the whole gap {wrong:.6e}"
+    );
+    assert!((got - exact).abs() < 1e-12, "x̂2 = {got}, expected {exact}");
+}
+
+/// The same with the mode changed during a fault sequence: each manual input applies from the
+/// faulty sample at which it was output.
+#[test]
+fn recovery_after_mode_changes_during_faults() {
+    let (mut c, u_last, x1) = warmed(Options::default());
+    let p = *c.params();
+    let x2_0 = c.state().observer.x2_hat;
+    let dt = 0.01;
+    let mut applied = vec![u_last];
+    for u in [0.1, 0.1, 0.02, 0.2] {
+        c.set_mode(Mode::Manual { u }).unwrap();
+        let out = c.step(x1, f64::NAN, good_known(x1), dt);
+        assert_eq!(out.u(), u);
+        applied.push(u);
+    }
+    let out = c.step(x1, 0.01, good_known(x1), dt);
+    assert!(out.fault.is_none());
+    let a = p.a_2;
+    let mut exact = x2_0;
+    for u in &applied {
+        let e = (-a * dt).exp();
+        exact = e * exact + p.b_m / a * u * (1.0 - e);
+    }
+    let got = c.state().observer.x2_hat;
+    println!("(d) recovery after mode changes: x̂2 = {got:.6e}, exact {exact:.6e}");
+    assert!((got - exact).abs() < 1e-12, "x̂2 = {got}, expected {exact}");
 }
 
 #[test]
