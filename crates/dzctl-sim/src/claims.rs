@@ -94,6 +94,7 @@ pub fn metrics_config(sc: &Scenario) -> MetricsConfig {
         u_min: sc.params.u_min,
         u_max: sc.params.u_max,
         chatter_amplitude: sc.file.claims.chatter_amplitude,
+        horizon: sc.file.simulation.horizon,
     }
 }
 
@@ -266,28 +267,56 @@ pub fn evaluate(sc: &Scenario, m: &Metrics) -> ClaimsReport {
 
     // θ̂
     let change = m.theta_change[0].max(m.theta_change[1]);
-    let holds = change.is_finite() && change == 0.0;
+    // dθ̂/dt = Γ|f_v1|φ is exactly zero while f_v1 = 0; an implicit integrator still moves θ̂ by
+    // round-off of the order of its absolute tolerance, which is not a change of θ̂.
+    let theta_tol = if sc.file.simulation.sample_time.is_some() {
+        0.0
+    } else {
+        10.0 * sc.tol.atol
+    };
+    let late_bound = 0.05 * change + theta_tol;
+    let finite = m.theta_final.iter().all(|v| v.is_finite());
+    let holds = finite && m.theta_late_change <= late_bound;
     push(
-        "theta_constant",
-        "θ̂ stays bounded; with f_v1 = 0 throughout it stays at its initial value (Theorem 1 Ti; Section 5)",
+        "theta_bounded",
+        "θ̂ remains bounded, with no excessive increase (Theorem 1 Ti)",
         format!(
-            "max |θ̂ − θ̂(t0)| = [{}, {}], final θ̂ = [{}, {}]",
-            g(m.theta_change[0]),
-            g(m.theta_change[1]),
+            "θ̂ moved by {} in all, {} over the last quarter of the run; final θ̂ = [{}, {}]",
+            g(change),
+            g(m.theta_late_change),
             g(m.theta_final[0]),
             g(m.theta_final[1])
         ),
-        change,
-        0.0,
+        m.theta_late_change,
+        late_bound,
         holds,
-        vec![if change.is_finite() {
+        vec![if finite {
             format!(
-                "f_v1 was non-zero (x̄1 left the band), so θ̂ moved by {}; it stays bounded",
+                "θ̂ still grows late in the run: {} over the last quarter, more than 5% of its total change {}",
+                g(m.theta_late_change),
                 g(change)
             )
         } else {
-            "θ̂ diverged".into()
+            "θ̂ is not finite".into()
         }],
+    );
+    let holds = finite && change <= theta_tol;
+    push(
+        "theta_constant",
+        "θ̂ stays at its initial value, since f_v1 = 0 throughout (Section 5)",
+        format!(
+            "max |θ̂ − θ̂(t0)| = [{}, {}]",
+            g(m.theta_change[0]),
+            g(m.theta_change[1])
+        ),
+        change,
+        theta_tol,
+        holds,
+        vec![format!(
+            "x̄1 left the band (max |x̄1| = {}), f_v1 was non-zero and θ̂ moved by {}",
+            g(m.max_abs_x1_bar),
+            g(change)
+        )],
     );
 
     // chattering
@@ -355,7 +384,16 @@ pub fn evaluate(sc: &Scenario, m: &Metrics) -> ClaimsReport {
         m.max_abs_tracking_settled,
         bound,
         holds,
-        track_why,
+        {
+            let mut why = track_why;
+            if m.max_abs_x1_bar > eps * slack {
+                why.push(format!(
+                    "the observer error reached max |x̄1| = {} > ε, so |x1 − y_d| ≤ |x̄1| + |e1| is not bounded by 2ε",
+                    g(m.max_abs_x1_bar)
+                ));
+            }
+            why
+        },
     );
 
     ClaimsReport {

@@ -22,6 +22,8 @@ pub struct MetricsConfig {
     pub u_max: f64,
     /// Reversal amplitude for chattering, as a fraction of `u_max − u_min`.
     pub chatter_amplitude: f64,
+    /// Final time; θ̂'s growth over the last quarter of the run tells whether it levels off.
+    pub horizon: f64,
 }
 
 /// Measured figures of one run.
@@ -63,6 +65,9 @@ pub struct Metrics {
     pub theta_change: [f64; 2],
     /// θ̂ at the end.
     pub theta_final: [f64; 2],
+    /// max over components of θ̂(t_end) − θ̂(3/4 horizon): θ̂ is non-decreasing (eq. 54), so a
+    /// small late change relative to the total says it levels off.
+    pub theta_late_change: f64,
     /// Total variation of u in closed loop.
     pub u_total_variation: f64,
     /// Reversals of u larger than the chatter amplitude, in closed loop.
@@ -92,6 +97,7 @@ pub struct MetricsAccumulator {
     m: Metrics,
     prev_t: Option<f64>,
     theta0: Option<[f64; 2]>,
+    theta_late: Option<[f64; 2]>,
     closed_time: f64,
     x1_outside_time: f64,
     e1_outside_time: f64,
@@ -133,6 +139,7 @@ impl MetricsAccumulator {
             },
             prev_t: None,
             theta0: None,
+            theta_late: None,
             closed_time: 0.0,
             x1_outside_time: 0.0,
             e1_outside_time: 0.0,
@@ -192,6 +199,12 @@ impl Sink for MetricsAccumulator {
             m.theta_change[i] = m.theta_change[i].max((s.theta_hat[i] - theta0[i]).abs());
         }
         m.theta_final = s.theta_hat;
+        if row.t >= 0.75 * c.horizon {
+            let late = *self.theta_late.get_or_insert(s.theta_hat);
+            m.theta_late_change = (s.theta_hat[0] - late[0])
+                .abs()
+                .max((s.theta_hat[1] - late[1]).abs());
+        }
         widen(&mut m.neg_f1a_range, row.neg_f1a);
         let settled = row.closed && row.t >= m.t_settled;
         if settled {

@@ -78,12 +78,7 @@ impl Trace {
     /// An empty trace with the base columns, the signal columns and `extras`.
     #[must_use]
     pub fn new(extras: &[&str], every: usize) -> Self {
-        let names: Vec<String> = BASE_COLUMNS
-            .iter()
-            .chain(SIGNAL_COLUMNS.iter())
-            .chain(extras.iter())
-            .map(|s| (*s).to_string())
-            .collect();
+        let names = column_names(extras);
         let columns = vec![Vec::new(); names.len()];
         Self {
             names,
@@ -170,6 +165,48 @@ impl Trace {
     }
 }
 
+/// Column names for a plant with `extras`.
+#[must_use]
+pub fn column_names(extras: &[&str]) -> Vec<String> {
+    BASE_COLUMNS
+        .iter()
+        .chain(SIGNAL_COLUMNS.iter())
+        .chain(extras.iter())
+        .map(|s| (*s).to_string())
+        .collect()
+}
+
+/// The values of a row in column order (base, signal, extras), passed to `f` one by one.
+fn for_each_value(row: &Row<'_>, mut f: impl FnMut(f64)) {
+    let s = row.sig;
+    let base = [
+        row.t,
+        row.x[0],
+        row.x[1],
+        s.x1_hat,
+        s.x2_hat,
+        s.theta_hat[0],
+        s.theta_hat[1],
+        s.y_d,
+        row.r,
+        s.e1,
+        s.e2,
+        s.u_nc,
+        s.u,
+        s.t1,
+        s.t1f,
+        s.x2df,
+        s.f_v1,
+        s.yd_dot,
+        row.delta1,
+        row.delta2,
+        if row.closed { 1.0 } else { 0.0 },
+    ];
+    for v in base.iter().chain(row.extras) {
+        f(*v);
+    }
+}
+
 impl Sink for Trace {
     fn record(&mut self, row: &Row<'_>) {
         let keep = self.seen % self.every == 0;
@@ -177,32 +214,77 @@ impl Sink for Trace {
         if !keep {
             return;
         }
-        let s = row.sig;
-        let base = [
-            row.t,
-            row.x[0],
-            row.x[1],
-            s.x1_hat,
-            s.x2_hat,
-            s.theta_hat[0],
-            s.theta_hat[1],
-            s.y_d,
-            row.r,
-            s.e1,
-            s.e2,
-            s.u_nc,
-            s.u,
-            s.t1,
-            s.t1f,
-            s.x2df,
-            s.f_v1,
-            s.yd_dot,
-            row.delta1,
-            row.delta2,
-            if row.closed { 1.0 } else { 0.0 },
-        ];
-        for (c, v) in self.columns.iter_mut().zip(base.iter().chain(row.extras)) {
-            c.push(*v);
+        let mut cols = self.columns.iter_mut();
+        for_each_value(row, |v| {
+            if let Some(c) = cols.next() {
+                c.push(v);
+            }
+        });
+    }
+}
+
+/// Streams rows to a CSV file as they arrive: memory does not grow with the horizon.
+pub struct CsvSink {
+    writer: csv::Writer<std::io::BufWriter<std::fs::File>>,
+    path: std::path::PathBuf,
+    cell: String,
+    error: Option<String>,
+    rows: usize,
+}
+
+impl CsvSink {
+    /// Creates the file and writes the header.
+    ///
+    /// # Errors
+    /// The file cannot be created or written, as text naming the path.
+    pub fn create(path: &Path, extras: &[&str]) -> Result<Self, String> {
+        let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut writer = csv::Writer::from_writer(std::io::BufWriter::new(file));
+        writer
+            .write_record(column_names(extras))
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(Self {
+            writer,
+            path: path.to_path_buf(),
+            cell: String::new(),
+            error: None,
+            rows: 0,
+        })
+    }
+
+    /// Flushes the file; returns the number of rows written, or the first write error.
+    ///
+    /// # Errors
+    /// The first I/O error met while writing, as text naming the path.
+    pub fn finish(mut self) -> Result<usize, String> {
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        self.writer
+            .flush()
+            .map_err(|e| format!("{}: {e}", self.path.display()))?;
+        Ok(self.rows)
+    }
+}
+
+impl Sink for CsvSink {
+    fn record(&mut self, row: &Row<'_>) {
+        if self.error.is_some() {
+            return;
+        }
+        let mut res = Ok(());
+        for_each_value(row, |v| {
+            if res.is_ok() {
+                use std::fmt::Write;
+                self.cell.clear();
+                let _ = write!(self.cell, "{v:e}");
+                res = self.writer.write_field(&self.cell);
+            }
+        });
+        let res = res.and_then(|()| self.writer.write_record(None::<&[u8]>));
+        match res {
+            Ok(()) => self.rows += 1,
+            Err(e) => self.error = Some(format!("{}: {e}", self.path.display())),
         }
     }
 }

@@ -583,10 +583,7 @@ fn pos(field: &str, v: f64) -> Result<(), ScenarioError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(serr(
-            field,
-            format!("{field} = {v} must be a finite number > 0"),
-        ))
+        Err(serr(field, format!("must be a finite number > 0, got {v}")))
     }
 }
 
@@ -596,7 +593,7 @@ fn nonneg(field: &str, v: f64) -> Result<(), ScenarioError> {
     } else {
         Err(serr(
             field,
-            format!("{field} = {v} must be a finite number >= 0"),
+            format!("must be a finite number >= 0, got {v}"),
         ))
     }
 }
@@ -605,7 +602,7 @@ fn finite(field: &str, v: f64) -> Result<(), ScenarioError> {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(serr(field, format!("{field} = {v} is not finite")))
+        Err(serr(field, format!("must be finite, got {v}")))
     }
 }
 

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use dzctl_sim::claims::{evaluate, metrics_config, to_markdown, ClaimsReport};
 use dzctl_sim::figures::{write_figures, FigureContext};
 use dzctl_sim::metrics::MetricsAccumulator;
-use dzctl_sim::record::Trace;
+use dzctl_sim::record::{CsvSink, Trace};
 use dzctl_sim::run::{run, RunSummary};
 use dzctl_sim::scenario::Scenario;
 
@@ -21,6 +21,21 @@ pub struct Written {
     pub summary: RunSummary,
 }
 
+/// Rows kept for the figures: at most about this many, so that memory does not grow with the
+/// horizon (the CSV is streamed to disk and keeps every row).
+pub const MAX_PLOT_ROWS: usize = 20_000;
+
+/// Keep every n-th row for plotting.
+fn plot_decimation(sc: &Scenario) -> usize {
+    let s = &sc.file.simulation;
+    let step = match s.sample_time {
+        Some(ts) => s.output_dt.max(ts),
+        None => s.output_dt,
+    };
+    let rows = (s.horizon / step).ceil() as usize + 1;
+    rows.div_ceil(MAX_PLOT_ROWS).max(1)
+}
+
 /// Runs `sc` and writes `timeseries.csv`, `observer.{png,svg}`, `controller.{png,svg}`,
 /// `claims.md` and `claims.json` into `dir`.
 pub fn run_and_write(
@@ -30,19 +45,21 @@ pub fn run_and_write(
 ) -> Result<Written, CliError> {
     std::fs::create_dir_all(dir).map_err(|e| CliError::io(dir, &e))?;
     let plant = sc.plant.as_plant();
+    let csv = dir.join("timeseries.csv");
     let mut sink = (
-        Trace::new(plant.extra_names(), 1),
+        (
+            CsvSink::create(&csv, plant.extra_names()).map_err(CliError::Run)?,
+            Trace::new(plant.extra_names(), plot_decimation(sc)),
+        ),
         MetricsAccumulator::new(metrics_config(sc)),
     );
     progress(&format!("{}: simulating", sc.file.name));
     let summary =
         run(sc, &mut sink).map_err(|e| CliError::Run(format!("{}: {e}", sc.file.name)))?;
-    let (trace, acc) = sink;
+    let ((csv_sink, trace), acc) = sink;
+    csv_sink.finish().map_err(CliError::Run)?;
     let report = evaluate(sc, &acc.finish());
-    let mut files = Vec::new();
-    let csv = dir.join("timeseries.csv");
-    trace.write_csv(&csv).map_err(CliError::Run)?;
-    files.push(csv);
+    let mut files = vec![csv];
     progress(&format!("{}: plotting", sc.file.name));
     let ctx = FigureContext {
         name: &sc.file.name,
