@@ -181,8 +181,6 @@ pub fn controller_figure(tr: &Trace, ctx: &FigureContext<'_>) -> Result<Figure, 
         label: "[u_min, u_max]".into(),
     }];
     e.vlines = closure(ctx);
-    let span = ctx.u_limits.1 - ctx.u_limits.0;
-    e.y_range = Some((ctx.u_limits.0 - 0.5 * span, ctx.u_limits.1 + 0.5 * span));
 
     let (tw, w) = window(t, closed, &[unc, u], d0, d1);
     let mut f = Panel::new("(f) detail of u_nc, u", un.time, un.u);

@@ -195,8 +195,8 @@ impl Sink for MetricsAccumulator {
         }
         widen(&mut m.delta2_over_a2, row.delta2 / c.a_2);
         let theta0 = *self.theta0.get_or_insert(s.theta_hat);
-        for i in 0..2 {
-            m.theta_change[i] = m.theta_change[i].max((s.theta_hat[i] - theta0[i]).abs());
+        for ((c, th), th0) in m.theta_change.iter_mut().zip(s.theta_hat).zip(theta0) {
+            *c = c.max((th - th0).abs());
         }
         m.theta_final = s.theta_hat;
         if row.t >= 0.75 * c.horizon {

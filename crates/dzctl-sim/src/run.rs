@@ -138,16 +138,11 @@ fn output_grid(horizon: f64, dt: f64) -> Vec<f64> {
     g
 }
 
-fn emit(
-    sink: &mut dyn Sink,
-    plant: &dyn Plant,
-    p: &Params,
-    t: f64,
-    x: &[f64],
-    sig: &Signals,
-    r: f64,
-    closed: bool,
-) {
+/// Sends one row: the plant's true δ1, δ2 and extras are computed here.
+fn emit(sink: &mut dyn Sink, sc: &Scenario, t: f64, x: &[f64], sig: &Signals, closed: bool) {
+    let plant = sc.plant.as_plant();
+    let p = &sc.params;
+    let r = sc.file.command.eval(t);
     let (delta1, delta2) = true_deltas(plant, t, x, sig.u, p.a_2, p.b_m);
     let mut extras = [0.0; MAX_EXTRAS];
     let ne = plant.extra_names().len().min(MAX_EXTRAS);
@@ -206,8 +201,9 @@ pub fn run_continuous(sc: &Scenario, sink: &mut dyn Sink) -> Result<RunSummary, 
         } else {
             open_loop_drive(sc)
         };
-        if closed && (a - t_close).abs() <= 1e-12 * sim.horizon.max(1.0) && t_close > 0.0 {
-            if sc.file.controller.start == StartPolicy::Bumpless {
+        let at_closure = closed && (a - t_close).abs() <= 1e-12 * sim.horizon.max(1.0);
+        if at_closure && t_close > 0.0 && sc.file.controller.start == StartPolicy::Bumpless {
+            {
                 let ctrl: &[f64; N_STATES] = y[n..]
                     .try_into()
                     .expect("state has N_STATES controller entries");
@@ -231,16 +227,7 @@ pub fn run_continuous(sc: &Scenario, sink: &mut dyn Sink) -> Result<RunSummary, 
         let mut rows = 0usize;
         let stats = integrate_segment(&ode, &opts, a, b, &mut y, times, |t, yy| {
             let (_, sig) = ode.signals(t, yy);
-            emit(
-                sink,
-                plant,
-                p,
-                t,
-                &yy[..n],
-                &sig,
-                sc.file.command.eval(t),
-                closed,
-            );
+            emit(sink, sc, t, &yy[..n], &sig, closed);
             rows += 1;
         })
         .map_err(|source| RunError::Integrate { t0: a, source })?;
@@ -350,16 +337,8 @@ pub fn run_sampled(sc: &Scenario, ts: f64, sink: &mut dyn Sink) -> Result<RunSum
         if k % every == 0 || k == samples {
             let mut sig = out.signals;
             sig.x1 = x[0];
-            emit(
-                sink,
-                plant,
-                p,
-                t,
-                &x[..n],
-                &sig,
-                r,
-                !matches!(out.mode, Mode::Manual { .. }),
-            );
+            let closed = !matches!(out.mode, Mode::Manual { .. });
+            emit(sink, sc, t, &x[..n], &sig, closed);
             summary.rows += 1;
         }
         summary.segments += 1;

@@ -1,16 +1,25 @@
 //! Drawing with plotters: grid layout, one chart per cell, legends.
 //!
-//! All geometry is clipped and decimated here before plotters sees it:
-//! plotters does not clip elements to the plotting area (anything outside an
-//! explicit range would be painted over the axes and neighbouring panels),
-//! and drawing 100k-point paths with thick strokes is slow.
+//! plotters is used for the canvas, the coordinate mapping, grid lines, axis
+//! lines and tick marks. Everything else is prepared here first:
+//!
+//! * geometry is clipped and decimated before plotters sees it — plotters
+//!   does not clip elements to the plotting area (anything outside an
+//!   explicit range would be painted over the axes and neighbouring panels)
+//!   and drawing 100k-point paths is slow;
+//! * all text (titles, tick labels, axis labels, legend) is placed by us via
+//!   [`font::draw_text`], which works around plotters' glyph spacing bug in
+//!   bitmaps;
+//! * the legend is drawn by hand so that it can use several columns and be
+//!   moved to where it hides the least data.
 
 use plotters::coord::cartesian::Cartesian2d;
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters::style::text_anchor::{HPos, VPos};
 
+use super::font::{self, text_size, TextMode};
 use super::geom::{self, Pt, Rect};
 use super::ticks::{nice_ticks, Axis};
 use super::{Band, Histogram, LineStyle, Panel, PlotError, VLine, PALETTE};
@@ -38,7 +47,8 @@ const BAND_COLORS: [(u8, u8, u8); 4] = [
     (0, 158, 115),
     (204, 121, 167),
 ];
-/// Relative margin added above and below automatic y ranges.
+/// Relative margin added above and below automatic y ranges (and on both
+/// sides of automatic x ranges of non-monotonic data).
 const Y_MARGIN: f64 = 0.05;
 /// Bands/markers stretching the automatic range beyond this factor of the
 /// data span are left out of it.
@@ -48,17 +58,34 @@ fn rgb((r, g, b): (u8, u8, u8)) -> RGBColor {
     RGBColor(r, g, b)
 }
 
-/// How lines are stroked.
+/// Backend-dependent drawing choices.
 #[derive(Debug, Clone, Copy)]
-pub(super) struct Stroke {
+pub(super) struct Opts {
     /// Line width in pixels.
-    pub(super) width: u32,
+    pub(super) line_width: u32,
     /// Build wide lines from 1 px lines shifted by whole pixels instead of
     /// plotters' wide-path polygons. Needed for the bitmap backend: it fills
     /// a wide path as one polygon, which self-intersects on dense zig-zag
     /// data (min/max decimation output) and then renders with holes and
     /// broken spikes. The SVG backend strokes natively and does not need it.
-    pub(super) emulate: bool,
+    pub(super) emulate_wide_lines: bool,
+    /// How text is put on the canvas.
+    pub(super) text: TextMode,
+}
+
+impl Opts {
+    /// Settings for PNG output.
+    pub(super) const BITMAP: Opts = Opts {
+        line_width: 2,
+        emulate_wide_lines: true,
+        text: TextMode::PerGlyph,
+    };
+    /// Settings for SVG output.
+    pub(super) const SVG: Opts = Opts {
+        line_width: 2,
+        emulate_wide_lines: false,
+        text: TextMode::Backend,
+    };
 }
 
 /// Font sizes (plotters "size": pixel height of the font's ascent−descent).
@@ -72,7 +99,7 @@ struct Fonts {
 impl Fonts {
     /// Scales text with the size of one grid cell.
     fn for_cell(w: u32, h: u32) -> Self {
-        let base = ((f64::from(w) * f64::from(h)).sqrt() * 0.036).clamp(11.0, 24.0);
+        let base = ((f64::from(w) * f64::from(h)).sqrt() * 0.037).clamp(11.0, 24.0);
         Self {
             tick: base,
             label: base * 1.05,
@@ -80,15 +107,6 @@ impl Fonts {
             legend: base * 0.95,
         }
     }
-}
-
-fn font(size: f64) -> TextStyle<'static> {
-    ("sans-serif", size).into_font().color(&BLACK)
-}
-
-fn text_size(style: &TextStyle<'_>, text: &str) -> Result<(i32, i32), PlotError> {
-    let (w, h) = style.font.box_size(text).map_err(render_err)?;
-    Ok((w as i32, h as i32))
 }
 
 /// A line ready for drawing: finite runs, palette colour resolved.
@@ -162,13 +180,25 @@ fn prepare_panel(p: &Panel) -> Result<Content<'_>, PlotError> {
         });
     }
     let all_points = || lines.iter().flat_map(|l| l.runs.iter().flatten());
-    let no_data = all_points().next().is_none();
+    // A band or marker alone is something to look at; say "no data" only
+    // when series were given but have no finite point, or nothing was given.
+    let no_data = all_points().next().is_none()
+        && (!p.series.is_empty() || (p.bands.is_empty() && p.vlines.is_empty()));
+    // Time-like abscissae (non-decreasing in every series) are fitted
+    // tightly; anything else (phase portraits) gets the same margin as y.
+    let monotone_x = lines.iter().all(|l| {
+        let mut xs = l.runs.iter().flatten().map(|q| q.0);
+        let first = xs.next();
+        xs.try_fold(first.unwrap_or(0.0), |prev, x| (x >= prev).then_some(x))
+            .is_some()
+    });
+    let x_margin = if monotone_x { 0.0 } else { Y_MARGIN };
 
     let x = match x_fixed {
         Some(r) => r,
         None => match geom::extent(all_points().map(|p| p.0)) {
             Some((lo, hi)) => {
-                geom::pad_range(lo, hi, 0.0).ok_or_else(|| unrepresentable(&p.title))?
+                geom::pad_range(lo, hi, x_margin).ok_or_else(|| unrepresentable(&p.title))?
             }
             None => (0.0, 1.0),
         },
@@ -234,12 +264,19 @@ fn prepare_hist(h: &Histogram) -> Result<Content<'_>, PlotError> {
     let Some((lo, hi)) = geom::extent(finite.iter().copied()) else {
         return Ok(content);
     };
-    let (blo, bhi) = geom::pad_range(lo, hi, 0.0).ok_or_else(|| unrepresentable(&h.title))?;
-    let (blo, bhi) = if lo == hi { (blo, bhi) } else { (lo, hi) };
-    let bins = if h.bins == 0 {
-        ((finite.len() as f64).sqrt().ceil() as usize).clamp(5, 60)
+    // Constant data: one narrow bar centred on the value.
+    let view = geom::pad_range(lo, hi, 0.0).ok_or_else(|| unrepresentable(&h.title))?;
+    let (blo, bhi, bins) = if geom::is_degenerate(lo, hi) {
+        let d = (view.1 - view.0) / 10.0;
+        (lo - d, hi + d, 1)
+    } else if h.bins == 0 {
+        (
+            lo,
+            hi,
+            ((finite.len() as f64).sqrt().ceil() as usize).clamp(5, 60),
+        )
     } else {
-        h.bins.min(MAX_BINS)
+        (lo, hi, h.bins.min(MAX_BINS))
     };
     let width = (bhi - blo) / bins as f64;
     let mut counts = vec![0usize; bins];
@@ -265,10 +302,10 @@ fn prepare_hist(h: &Histogram) -> Result<Content<'_>, PlotError> {
         .markers
         .iter()
         .filter(|m| m.x.is_finite())
-        .fold(Some((blo, bhi)), |acc, m| {
-            geom::include_if_near(acc, (m.x, m.x), NEAR_FACTOR)
+        .try_fold(view, |acc, m| {
+            geom::include_if_near(Some(acc), (m.x, m.x), NEAR_FACTOR)
         })
-        .unwrap_or((blo, bhi));
+        .unwrap_or(view);
     content.x = geom::pad_range(ext.0, ext.1, 0.03).ok_or_else(|| unrepresentable(&h.title))?;
     content.y = (0.0, max_count as f64 * 1.08);
     content.no_data = false;
@@ -281,7 +318,7 @@ pub(super) fn draw_grid<DB: DrawingBackend>(
     title: &str,
     cells: &[Cell<'_>],
     columns: usize,
-    stroke: Stroke,
+    opts: Opts,
 ) -> Result<(), PlotError> {
     // Validate everything before touching the canvas.
     let contents = cells
@@ -300,98 +337,110 @@ pub(super) fn draw_grid<DB: DrawingBackend>(
     let body = if title.is_empty() {
         root.clone()
     } else {
-        let style = font(fonts.title * 1.2);
-        let (_, th) = text_size(&style, title)?;
-        let pad = (fonts.tick * 0.6).round() as i32;
-        root.draw_text(
+        let style = font::style(fonts.title * 1.2);
+        let th = text_size(&style, title).1;
+        let pad = (fonts.tick * 0.7).round() as i32;
+        font::draw_text(
+            root,
             title,
-            &style.pos(Pos::new(HPos::Center, VPos::Top)),
+            &style,
             (w as i32 / 2, pad),
-        )
-        .map_err(render_err)?;
-        root.split_vertically(th + 2 * pad).1
+            (HPos::Center, VPos::Top),
+            false,
+            opts.text,
+        )?;
+        root.split_vertically(th + pad + pad / 2).1
     };
     for (content, area) in contents.iter().zip(body.split_evenly((rows, cols))) {
-        draw_cell(&area, content, &fonts, stroke)?;
+        draw_cell(&area, content, &fonts, opts)?;
     }
     Ok(())
 }
 
-/// Picks x ticks so that labels do not collide at `plot_w` pixels.
-fn choose_x_axis(
-    x: (f64, f64),
-    plot_w: i32,
-    style: &TextStyle<'_>,
-    fs: f64,
-) -> Result<Axis, PlotError> {
+/// Picks the densest "nice" ticks over `range` whose spacing along an axis
+/// of `len_px` pixels leaves at least `min_gap(labels)` pixels per tick.
+fn choose_axis(range: (f64, f64), len_px: i32, min_gap: impl Fn(&[String]) -> f64) -> Axis {
     let mut fallback = None;
     for n in (2..=12).rev() {
-        let (t, step) = nice_ticks(x.0, x.1, n);
-        let axis = Axis::new(x.0, x.1, t, step);
-        let mut widest = 0;
-        for l in axis.labels() {
-            widest = widest.max(text_size(style, &l)?.0);
-        }
-        let spacing = step / (x.1 - x.0) * f64::from(plot_w);
-        if spacing >= f64::from(widest) + 1.5 * fs {
-            return Ok(axis);
+        let (t, step) = nice_ticks(range.0, range.1, n);
+        let axis = Axis::new(range.0, range.1, t, step);
+        let spacing = step / (range.1 - range.0) * f64::from(len_px);
+        if spacing >= min_gap(&axis.labels()) {
+            return axis;
         }
         fallback = Some(axis);
     }
-    Ok(fallback.expect("loop runs at least once"))
+    fallback.expect("loop runs at least once")
 }
 
 type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<Axis, Axis>>;
+
+fn too_small(title: &str) -> PlotError {
+    PlotError::Render(format!("image too small for panel '{title}'"))
+}
 
 fn draw_cell<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     c: &Content<'_>,
     f: &Fonts,
-    stroke: Stroke,
+    opts: Opts,
 ) -> Result<(), PlotError> {
     let (w, h) = area.dim_in_pixel();
     let (w, h) = (w as i32, h as i32);
-    let tick_style = font(f.tick);
-    let label_style = font(f.label);
-    let title_style = font(f.title);
-    let th = text_size(&tick_style, "0")?.1;
-    let lh = text_size(&label_style, "Ag")?.1;
-    let pad = (f.tick * 0.4).round() as i32;
+    let tick_style = font::style(f.tick);
+    let label_style = font::style(f.label);
+    let title_style = font::style(f.title);
+    let th = text_size(&tick_style, "0").1;
+    let lh = text_size(&label_style, "Ag").1;
+    let pad = (f.tick * 0.5).round() as i32;
 
     let mut top = pad;
     if !c.title.is_empty() {
-        area.draw_text(
+        font::draw_text(
+            area,
             c.title,
-            &title_style.pos(Pos::new(HPos::Center, VPos::Top)),
+            &title_style,
             (w / 2, pad),
-        )
-        .map_err(render_err)?;
-        top += text_size(&title_style, c.title)?.1 + pad;
+            (HPos::Center, VPos::Top),
+            false,
+            opts.text,
+        )?;
+        top += text_size(&title_style, c.title).1 + pad;
     }
 
-    // plotters puts tick labels 2 × tick length away from the axis.
     let tick_len = (f.tick * 0.35).round().max(3.0) as i32;
-    let label_dist = 2 * tick_len;
-    let gap = (f.tick * 0.45).round() as i32;
+    let label_dist = tick_len + (f.tick * 0.25).round() as i32;
+    let gap = (f.tick * 0.5).round() as i32;
     let x_area = label_dist + th + if c.x_label.is_empty() { 0 } else { gap + lh } + 2;
     let margin_top = top + th / 2 + 2;
-    let margin_bottom = pad / 2;
+    let margin_bottom = (f.tick * 0.9).round() as i32;
     let margin_left = pad;
     let plot_h = h - margin_top - margin_bottom - x_area;
     if plot_h < 16 {
-        return Err(PlotError::Render(format!(
-            "image too small for panel '{}'",
-            c.title
-        )));
+        return Err(too_small(c.title));
     }
 
-    let max_y_ticks = ((f64::from(plot_h) / (f64::from(th) * 2.4)).floor() as usize).clamp(2, 10);
-    let (yt, ys) = nice_ticks(c.y.0, c.y.1, max_y_ticks);
-    let y_axis = Axis::new(c.y.0, c.y.1, yt, ys);
-    let mut y_label_w = 0;
-    for l in y_axis.labels() {
-        y_label_w = y_label_w.max(text_size(&tick_style, &l)?.0);
+    // A histogram gets headroom above its bars for the legend.
+    let legend = legend_entries(c, opts.line_width);
+    let mut yr = c.y;
+    if !c.bars.is_empty() && !legend.is_empty() {
+        let ls = LegendStyle::new(f);
+        let need = ls.height(legend.len()) + 2 * ls.inset;
+        let free = f64::from(plot_h - need);
+        if free > 0.4 * f64::from(plot_h) {
+            let max_count = c.bars.iter().map(|b| b.count).fold(0.0, f64::max);
+            yr.1 = yr.1.max(max_count * f64::from(plot_h) / free);
+        }
     }
+
+    // y labels are one line high: keep them about two lines apart.
+    let y_axis = choose_axis(yr, plot_h, |_| f64::from(th) * 2.3);
+    let y_labels = y_axis.labels();
+    let y_label_w = y_labels
+        .iter()
+        .map(|l| text_size(&tick_style, l).0)
+        .max()
+        .unwrap_or(0);
     let y_area = label_dist + y_label_w + if c.y_label.is_empty() { 0 } else { gap + lh } + 2;
 
     // The last x label is centred on its tick and may hang over the right
@@ -401,16 +450,21 @@ fn draw_cell<DB: DrawingBackend>(
     for _ in 0..3 {
         let plot_w = w - margin_left - margin_right - y_area;
         if plot_w < 16 {
-            return Err(PlotError::Render(format!(
-                "image too small for panel '{}'",
-                c.title
-            )));
+            return Err(too_small(c.title));
         }
-        let axis = choose_x_axis(c.x, plot_w, &tick_style, f.tick)?;
+        // x labels side by side: widest label plus 1.5 em apart.
+        let axis = choose_axis(c.x, plot_w, |labels| {
+            let widest = labels
+                .iter()
+                .map(|l| text_size(&tick_style, l).0)
+                .max()
+                .unwrap_or(0);
+            f64::from(widest) + 1.5 * f.tick
+        });
         let overhang = match (axis.ticks().last(), axis.labels().last()) {
             (Some(t), Some(l)) => {
                 let pos = (t - c.x.0) / (c.x.1 - c.x.0) * f64::from(plot_w);
-                (pos + f64::from(text_size(&tick_style, l)?.0) / 2.0 - f64::from(plot_w)).ceil()
+                (pos + f64::from(text_size(&tick_style, l).0) / 2.0 - f64::from(plot_w)).ceil()
                     as i32
                     + 2
             }
@@ -434,43 +488,93 @@ fn draw_cell<DB: DrawingBackend>(
         .build_cartesian_2d(x_axis.clone(), y_axis.clone())
         .map_err(render_err)?;
 
-    {
-        let grid = RGBColor(0, 0, 0).mix(0.12);
-        let mut mesh = chart.configure_mesh();
-        mesh.x_labels(x_axis.ticks().len())
-            .y_labels(y_axis.ticks().len())
-            .light_line_style(TRANSPARENT)
-            .bold_line_style(grid.stroke_width(1))
-            .axis_style(RGBColor(40, 40, 40).stroke_width(1))
-            .set_all_tick_mark_size(tick_len)
-            .label_style(tick_style.clone())
-            .axis_desc_style(label_style.clone());
-        if !c.x_label.is_empty() {
-            mesh.x_desc(c.x_label);
-        }
-        if !c.y_label.is_empty() {
-            mesh.y_desc(c.y_label);
-        }
-        mesh.draw().map_err(render_err)?;
+    // Grid, axis lines and tick marks from plotters; their labels are ours.
+    let no_label = |_: &f64| String::new();
+    chart
+        .configure_mesh()
+        .x_labels(x_axis.ticks().len())
+        .y_labels(y_axis.ticks().len())
+        .x_label_formatter(&no_label)
+        .y_label_formatter(&no_label)
+        .light_line_style(TRANSPARENT)
+        .bold_line_style(RGBColor(0, 0, 0).mix(0.12).stroke_width(1))
+        .axis_style(RGBColor(40, 40, 40).stroke_width(1))
+        .set_all_tick_mark_size(tick_len)
+        .draw()
+        .map_err(render_err)?;
+
+    let base = area.get_base_pixel();
+    let at = |p: Pt| {
+        let (x, y) = chart.backend_coord(&p);
+        (x - base.0, y - base.1)
+    };
+    for (t, l) in x_axis.ticks().iter().zip(x_axis.labels()) {
+        let (x, y) = at((*t, yr.0));
+        font::draw_text(
+            area,
+            &l,
+            &tick_style,
+            (x, y + label_dist),
+            (HPos::Center, VPos::Top),
+            false,
+            opts.text,
+        )?;
+    }
+    for (t, l) in y_axis.ticks().iter().zip(&y_labels) {
+        let (x, y) = at((c.x.0, *t));
+        font::draw_text(
+            area,
+            l,
+            &tick_style,
+            (x - label_dist, y),
+            (HPos::Right, VPos::Center),
+            false,
+            opts.text,
+        )?;
+    }
+    let (left, bottom) = at((c.x.0, yr.0));
+    let (right, upper) = at((c.x.1, yr.1));
+    if !c.x_label.is_empty() {
+        let pos = ((left + right) / 2, bottom + label_dist + th + gap);
+        font::draw_text(
+            area,
+            c.x_label,
+            &label_style,
+            pos,
+            (HPos::Center, VPos::Top),
+            false,
+            opts.text,
+        )?;
+    }
+    if !c.y_label.is_empty() {
+        let pos = (
+            left - label_dist - y_label_w - gap - lh,
+            (upper + bottom) / 2,
+        );
+        font::draw_text(
+            area,
+            c.y_label,
+            &label_style,
+            pos,
+            (HPos::Center, VPos::Top),
+            true,
+            opts.text,
+        )?;
     }
 
     let (pw, ph) = chart.plotting_area().dim_in_pixel();
-    let rect: Rect = (c.x.0, c.x.1, c.y.0, c.y.1);
-    let mut legend = Vec::new();
-    // Pixel-space segments and boxes of everything drawn, for legend placement.
-    let to_px = |p: Pt| -> (f64, f64) {
-        (
-            (p.0 - c.x.0) / (c.x.1 - c.x.0) * f64::from(pw),
-            (c.y.1 - p.1) / (c.y.1 - c.y.0) * f64::from(ph),
-        )
-    };
+    let rect: Rect = (c.x.0, c.x.1, yr.0, yr.1);
+    // Everything drawn, as data-space segments, for legend placement.
     let mut occupied: Vec<(Pt, Pt)> = Vec::new();
 
     for (i, b) in c.bands.iter().enumerate() {
         let color = rgb(BAND_COLORS[i % BAND_COLORS.len()]);
-        let (lo, hi) = (b.lo.min(b.hi).max(c.y.0), b.lo.max(b.hi).min(c.y.1));
-        if !(lo < hi) {
-            continue; // outside the view, or NaN
+        if b.lo.is_nan() || b.hi.is_nan() {
+            continue;
+        }
+        let (lo, hi) = (b.lo.min(b.hi).max(yr.0), b.lo.max(b.hi).min(yr.1));
+        if lo >= hi {
+            continue; // outside the view
         }
         chart
             .draw_series(std::iter::once(Rectangle::new(
@@ -479,7 +583,7 @@ fn draw_cell<DB: DrawingBackend>(
             )))
             .map_err(render_err)?;
         for edge in [b.lo, b.hi] {
-            if edge > c.y.0 && edge < c.y.1 {
+            if edge > yr.0 && edge < yr.1 {
                 chart
                     .draw_series(LineSeries::new(
                         [(c.x.0, edge), (c.x.1, edge)],
@@ -488,33 +592,29 @@ fn draw_cell<DB: DrawingBackend>(
                     .map_err(render_err)?;
             }
         }
-        if !b.label.is_empty() {
-            legend.push(Entry {
-                label: b.label.clone(),
-                key: Key::Patch(color),
-            });
-        }
     }
 
     if !c.bars.is_empty() {
         let color = rgb(PALETTE[0]);
+        let bars = || c.bars.iter().filter(|b| b.count > 0.0);
         chart
-            .draw_series(c.bars.iter().filter(|b| b.count > 0.0).map(|b| {
+            .draw_series(bars().map(|b| {
                 Rectangle::new(
-                    [(b.x0, 0.0), (b.x1, b.count.min(c.y.1))],
+                    [(b.x0, 0.0), (b.x1, b.count.min(yr.1))],
                     color.mix(0.55).filled(),
                 )
             }))
             .map_err(render_err)?;
         chart
-            .draw_series(c.bars.iter().filter(|b| b.count > 0.0).map(|b| {
+            .draw_series(bars().map(|b| {
                 Rectangle::new(
-                    [(b.x0, 0.0), (b.x1, b.count.min(c.y.1))],
+                    [(b.x0, 0.0), (b.x1, b.count.min(yr.1))],
                     color.stroke_width(1),
                 )
             }))
             .map_err(render_err)?;
-        for b in c.bars.iter().filter(|b| b.count > 0.0) {
+        for b in bars() {
+            // outline plus diagonals, so a legend inside a bar counts as a hit
             occupied.push(((b.x0, b.count), (b.x1, b.count)));
             occupied.push(((b.x0, 0.0), (b.x0, b.count)));
             occupied.push(((b.x1, 0.0), (b.x1, b.count)));
@@ -525,17 +625,16 @@ fn draw_cell<DB: DrawingBackend>(
 
     let px = (
         (c.x.1 - c.x.0) / f64::from(pw.max(1)),
-        (c.y.1 - c.y.0) / f64::from(ph.max(1)),
+        (yr.1 - yr.0) / f64::from(ph.max(1)),
     );
     for line in &c.lines {
-        let shape = line.color.stroke_width(stroke.width);
         for run in &line.runs {
             for piece in geom::clip_polyline(run, rect) {
                 if piece.len() == 1 {
                     chart
                         .draw_series(std::iter::once(Circle::new(
                             piece[0],
-                            stroke.width + 1,
+                            opts.line_width + 1,
                             line.color.filled(),
                         )))
                         .map_err(render_err)?;
@@ -549,72 +648,55 @@ fn draw_cell<DB: DrawingBackend>(
                     &piece,
                     dash_pattern(line.style),
                     line.color,
-                    stroke,
+                    opts,
                     px,
                 )?;
             }
-        }
-        if !line.label.is_empty() {
-            legend.push(Entry {
-                label: line.label.to_string(),
-                key: Key::Line(line.style, shape),
-            });
         }
     }
 
     for (i, v) in c.vlines.iter().enumerate() {
         let color = rgb(MARKER_COLORS[i % MARKER_COLORS.len()]);
-        let shape = color.stroke_width(stroke.width);
         if v.x.is_finite() && v.x >= c.x.0 && v.x <= c.x.1 {
             draw_polyline(
                 &mut chart,
-                &[(v.x, c.y.0), (v.x, c.y.1)],
+                &[(v.x, yr.0), (v.x, yr.1)],
                 Some((8, 5)),
                 color,
-                stroke,
+                opts,
                 px,
             )?;
-            occupied.push(((v.x, c.y.0), (v.x, c.y.1)));
-        }
-        if !v.label.is_empty() {
-            legend.push(Entry {
-                label: v.label.clone(),
-                key: Key::Marker(shape),
-            });
+            occupied.push(((v.x, yr.0), (v.x, yr.1)));
         }
     }
 
-    if let Some(note) = &c.note {
-        legend.push(Entry {
-            label: note.clone(),
-            key: Key::Text,
-        });
-    }
-
+    let plot = chart.plotting_area().strip_coord_spec();
     if c.no_data {
-        let center = ((c.x.0 + c.x.1) / 2.0, (c.y.0 + c.y.1) / 2.0);
-        chart
-            .draw_series(std::iter::once(Text::new(
-                "no finite data",
-                center,
-                font(f.label)
-                    .color(&RGBColor(120, 120, 120))
-                    .pos(Pos::new(HPos::Center, VPos::Center)),
-            )))
-            .map_err(render_err)?;
+        let style = font::style(f.label).color(&RGBColor(120, 120, 120));
+        let center = (pw as i32 / 2, ph as i32 / 2);
+        font::draw_text(
+            &plot,
+            "no finite data",
+            &style,
+            center,
+            (HPos::Center, VPos::Center),
+            false,
+            opts.text,
+        )?;
     }
 
     if !legend.is_empty() {
-        let px_segments: Vec<((f64, f64), (f64, f64))> = occupied
+        let to_px = |p: Pt| -> (f64, f64) {
+            (
+                (p.0 - c.x.0) / (c.x.1 - c.x.0) * f64::from(pw),
+                (yr.1 - p.1) / (yr.1 - yr.0) * f64::from(ph),
+            )
+        };
+        let segments: Vec<(Pt, Pt)> = occupied
             .iter()
             .map(|(a, b)| (to_px(*a), to_px(*b)))
             .collect();
-        draw_legend(
-            &chart.plotting_area().strip_coord_spec(),
-            &legend,
-            &px_segments,
-            f,
-        )?;
+        draw_legend(&plot, &legend, &segments, f, opts.text)?;
     }
     Ok(())
 }
@@ -634,27 +716,22 @@ fn draw_polyline<'a, DB: DrawingBackend + 'a>(
     piece: &[Pt],
     dash: Option<(u32, u32)>,
     color: RGBColor,
-    stroke: Stroke,
+    opts: Opts,
     px: (f64, f64),
 ) -> Result<(), PlotError> {
-    let offsets: Vec<(f64, f64)> = if stroke.emulate && stroke.width > 1 {
-        let w = stroke.width as i32;
-        let mut o = Vec::new();
-        for i in 0..w {
-            for j in 0..w {
-                // a 2-px line needs only the pixel, its right and lower neighbour
-                if w == 2 && i == 1 && j == 1 {
-                    continue;
-                }
-                o.push((f64::from(i), f64::from(j)));
-            }
-        }
-        o
+    let w = opts.line_width.max(1);
+    let offsets: Vec<(f64, f64)> = if opts.emulate_wide_lines && w > 1 {
+        let w = i32::try_from(w).unwrap_or(2);
+        (0..w)
+            .flat_map(|i| (0..w).map(move |j| (i, j)))
+            // a 2 px line needs only the pixel, its right and its lower neighbour
+            .filter(|&(i, j)| !(w == 2 && i == 1 && j == 1))
+            .map(|(i, j)| (f64::from(i), f64::from(j)))
+            .collect()
     } else {
         vec![(0.0, 0.0)]
     };
-    let width = if stroke.emulate { 1 } else { stroke.width };
-    let shape = color.stroke_width(width);
+    let shape = color.stroke_width(if opts.emulate_wide_lines { 1 } else { w });
     for (ox, oy) in offsets {
         let pts: Vec<Pt> = piece
             .iter()
@@ -684,58 +761,151 @@ struct Entry {
     key: Key,
 }
 
-/// Draws the legend inside the plotting area at the position (from a grid of
-/// candidates, corners preferred) that covers the fewest drawn segments.
-/// Entries flow into several columns when one column would not fit the
-/// plot height. Drawn by hand rather than with plotters' series labels,
-/// which only know one column and nine fixed positions.
+/// Collects the legend entries of a cell: series, bands, markers, note.
+fn legend_entries(c: &Content<'_>, line_width: u32) -> Vec<Entry> {
+    let mut out = Vec::new();
+    for line in c.lines.iter().filter(|l| !l.label.is_empty()) {
+        let key = Key::Line(line.style, line.color.stroke_width(line_width));
+        out.push(Entry {
+            label: line.label.to_string(),
+            key,
+        });
+    }
+    for (i, b) in c
+        .bands
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| !b.label.is_empty())
+    {
+        let key = Key::Patch(rgb(BAND_COLORS[i % BAND_COLORS.len()]));
+        out.push(Entry {
+            label: b.label.clone(),
+            key,
+        });
+    }
+    for (i, v) in c
+        .vlines
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| !v.label.is_empty())
+    {
+        let key = Key::Marker(rgb(MARKER_COLORS[i % MARKER_COLORS.len()]).stroke_width(line_width));
+        out.push(Entry {
+            label: v.label.clone(),
+            key,
+        });
+    }
+    if let Some(note) = &c.note {
+        out.push(Entry {
+            label: note.clone(),
+            key: Key::Text,
+        });
+    }
+    out
+}
+
+/// Legend sizes in pixels, derived from the legend font size.
+struct LegendStyle {
+    font: TextStyle<'static>,
+    key_len: i32,
+    key_gap: i32,
+    col_gap: i32,
+    margin: i32,
+    inset: i32,
+    line_h: i32,
+    row_h: i32,
+}
+
+impl LegendStyle {
+    fn new(f: &Fonts) -> Self {
+        let font = font::style(f.legend);
+        let line_h = text_size(&font, "Ag").1;
+        Self {
+            font,
+            key_len: (f.legend * 1.8).round() as i32,
+            key_gap: (f.legend * 0.5).round() as i32,
+            col_gap: (f.legend * 1.0).round() as i32,
+            margin: (f.legend * 0.5).round() as i32,
+            inset: (f.legend * 0.4).round() as i32,
+            line_h,
+            row_h: (f64::from(line_h) * 1.45).round() as i32,
+        }
+    }
+
+    /// Height of a box holding `rows` entries.
+    fn height(&self, rows: usize) -> i32 {
+        i32::try_from(rows).unwrap_or(1) * self.row_h - (self.row_h - self.line_h) + 2 * self.margin
+    }
+}
+
+/// Legend geometry for a given number of columns.
+struct LegendLayout {
+    ncols: usize,
+    nrows: usize,
+    col_w: Vec<i32>,
+    box_w: i32,
+    box_h: i32,
+}
+
+/// Draws the legend inside the plotting area. Layouts with one to three
+/// more columns than strictly needed are tried at 25 candidate positions
+/// (corners first); the combination covering the fewest drawn segments wins.
+/// Drawn by hand rather than with plotters' series labels, which know only
+/// one column and nine fixed positions.
 fn draw_legend<DB: DrawingBackend>(
     plot: &DrawingArea<DB, Shift>,
     entries: &[Entry],
-    occupied: &[((f64, f64), (f64, f64))],
+    occupied: &[(Pt, Pt)],
     f: &Fonts,
+    mode: TextMode,
 ) -> Result<(), PlotError> {
     let (pw, ph) = plot.dim_in_pixel();
     let (pw, ph) = (pw as i32, ph as i32);
-    let style = font(f.legend);
-    let key_len = (f.legend * 1.8).round() as i32;
-    let key_gap = (f.legend * 0.5).round() as i32;
-    let col_gap = (f.legend * 1.0).round() as i32;
-    let margin = (f.legend * 0.45).round() as i32;
-    let inset = (f.legend * 0.4).round() as i32;
-    let line_h = text_size(&style, "Ag")?.1;
-    let row_h = (f64::from(line_h) * 1.3).round() as i32;
-    let mut text_w = Vec::with_capacity(entries.len());
-    for e in entries {
-        text_w.push(text_size(&style, &e.label)?.0);
-    }
-
-    let n = entries.len() as i32;
-    let fit_rows = ((ph - 2 * inset - 2 * margin) / row_h).max(1);
-    let ncols = (n + fit_rows - 1) / fit_rows;
-    let nrows = (n + ncols - 1) / ncols;
-    let col_w: Vec<i32> = (0..ncols)
-        .map(|c| {
-            let widest = (0..nrows)
-                .filter_map(|r| text_w.get((c * nrows + r) as usize))
-                .copied()
-                .max()
-                .unwrap_or(0);
-            let key = entries
-                .iter()
-                .skip((c * nrows) as usize)
-                .take(nrows as usize)
-                .any(|e| !matches!(e.key, Key::Text));
-            widest + if key { key_len + key_gap } else { 0 }
-        })
+    let ls = LegendStyle::new(f);
+    let LegendStyle {
+        key_len,
+        key_gap,
+        col_gap,
+        margin,
+        inset,
+        line_h,
+        row_h,
+        ..
+    } = ls;
+    let style = ls.font.clone();
+    let text_w: Vec<i32> = entries
+        .iter()
+        .map(|e| text_size(&style, &e.label).0)
         .collect();
-    let box_w = col_w.iter().sum::<i32>() + col_gap * (ncols - 1) + 2 * margin;
-    let box_h = nrows * row_h + 2 * margin - (row_h - line_h);
 
-    // Candidate corners: a 5 × 5 grid, corners first, then edge midpoints.
-    let xs = spread(inset, pw - box_w - inset);
-    let ys = spread(inset, ph - box_h - inset);
-    let order = [
+    let n = entries.len();
+    let fit_rows = usize::try_from((ph - 2 * inset - 2 * margin + (row_h - line_h)) / row_h)
+        .unwrap_or(0)
+        .max(1);
+    let min_cols = n.div_ceil(fit_rows);
+    let layout = |ncols: usize| -> LegendLayout {
+        let nrows = n.div_ceil(ncols);
+        let col_w: Vec<i32> = (0..ncols)
+            .map(|c| {
+                let range = (c * nrows)..((c + 1) * nrows).min(n);
+                let widest = text_w[range.clone()].iter().copied().max().unwrap_or(0);
+                let keyed = entries[range].iter().any(|e| !matches!(e.key, Key::Text));
+                widest + if keyed { key_len + key_gap } else { 0 }
+            })
+            .collect();
+        let ncols_i = i32::try_from(ncols).unwrap_or(1);
+        let box_w = col_w.iter().sum::<i32>() + col_gap * (ncols_i - 1) + 2 * margin;
+        let box_h = ls.height(nrows);
+        LegendLayout {
+            ncols,
+            nrows,
+            col_w,
+            box_w,
+            box_h,
+        }
+    };
+
+    const ORDER: [(usize, usize); 25] = [
         (4, 0),
         (0, 0),
         (4, 4),
@@ -762,61 +932,73 @@ fn draw_legend<DB: DrawingBackend>(
         (2, 3),
         (3, 3),
     ];
-    let hits = |x: i32, y: i32| -> usize {
-        let r: Rect = (
-            f64::from(x),
-            f64::from(x + box_w),
-            f64::from(y),
-            f64::from(y + box_h),
-        );
-        occupied
-            .iter()
-            .filter(|(a, b)| geom::clip_segment(*a, *b, r).is_some())
-            .count()
-    };
-    let mut best = (xs[4], ys[0]);
-    let mut best_hits = usize::MAX;
-    for (i, j) in order {
-        let h = hits(xs[i], ys[j]);
-        if h < best_hits {
-            best_hits = h;
-            best = (xs[i], ys[j]);
+    let mut best: Option<(usize, LegendLayout, (i32, i32))> = None;
+    for ncols in min_cols..=(min_cols + 2).min(n) {
+        let l = layout(ncols);
+        if ncols > min_cols && l.box_w > pw - 2 * inset {
+            break;
         }
-        if h == 0 {
+        let xs = spread(inset, pw - l.box_w - inset);
+        let ys = spread(inset, ph - l.box_h - inset);
+        for (i, j) in ORDER {
+            let (x, y) = (xs[i], ys[j]);
+            let r: Rect = (
+                f64::from(x),
+                f64::from(x + l.box_w),
+                f64::from(y),
+                f64::from(y + l.box_h),
+            );
+            let hits = occupied
+                .iter()
+                .filter(|(a, b)| geom::clip_segment(*a, *b, r).is_some())
+                .count();
+            let better = match &best {
+                None => true,
+                Some(b) => hits < b.0,
+            };
+            if better {
+                best = Some((hits, layout(ncols), (x, y)));
+                if hits == 0 {
+                    break;
+                }
+            }
+        }
+        if best.as_ref().is_some_and(|b| b.0 == 0) {
             break;
         }
     }
-    let (x0, y0) = (best.0.max(0), best.1.max(0));
+    let Some((hits, l, (x0, y0))) = best else {
+        return Ok(());
+    };
+    let (x0, y0) = (x0.max(0), y0.max(0));
 
-    // If data must be covered, let it show through more.
-    let alpha = if best_hits == 0 { 0.85 } else { 0.7 };
-    plot.draw(&Rectangle::new(
-        [(x0, y0), (x0 + box_w, y0 + box_h)],
-        WHITE.mix(alpha).filled(),
-    ))
-    .map_err(render_err)?;
-    plot.draw(&Rectangle::new(
-        [(x0, y0), (x0 + box_w, y0 + box_h)],
-        RGBColor(0, 0, 0).mix(0.25),
-    ))
-    .map_err(render_err)?;
+    // If data must be covered anyway, let it show through more.
+    let alpha = if hits == 0 { 0.85 } else { 0.7 };
+    let corners = [(x0, y0), (x0 + l.box_w, y0 + l.box_h)];
+    plot.draw(&Rectangle::new(corners, WHITE.mix(alpha).filled()))
+        .map_err(render_err)?;
+    plot.draw(&Rectangle::new(corners, RGBColor(0, 0, 0).mix(0.25)))
+        .map_err(render_err)?;
 
-    let text_style = style.pos(Pos::new(HPos::Left, VPos::Center));
     let mut cx = x0 + margin;
-    for (c, w) in col_w.iter().enumerate() {
-        for r in 0..nrows {
-            let Some(e) = entries.get(c * nrows as usize + r as usize) else {
-                break;
-            };
-            let cy = y0 + margin + r * row_h + line_h / 2;
+    for (col, w) in l.col_w.iter().enumerate().take(l.ncols) {
+        for (r, e) in entries.iter().skip(col * l.nrows).take(l.nrows).enumerate() {
+            let cy = y0 + margin + i32::try_from(r).unwrap_or(0) * row_h + line_h / 2;
             let tx = if matches!(e.key, Key::Text) {
                 cx
             } else {
                 cx + key_len + key_gap
             };
             draw_key(plot, &e.key, (cx, cy), key_len, line_h)?;
-            plot.draw_text(&e.label, &text_style, (tx, cy))
-                .map_err(render_err)?;
+            font::draw_text(
+                plot,
+                &e.label,
+                &style,
+                (tx, cy),
+                (HPos::Left, VPos::Center),
+                false,
+                mode,
+            )?;
         }
         cx += w + col_gap;
     }
@@ -842,14 +1024,14 @@ fn draw_key<DB: DrawingBackend>(
         Key::Line(LineStyle::Dashed, s) => plot.draw(&DashedPathElement::new(seg, 8, 4, s)),
         Key::Line(LineStyle::Dotted, s) => plot.draw(&DashedPathElement::new(seg, 2, 4, s)),
         Key::Patch(color) => {
-            let half = (line_h / 2 - 1).max(2);
+            let half = (line_h / 2).max(2);
             plot.draw(&Rectangle::new(
                 [(x, y - half), (x + len, y + half)],
                 color.mix(0.35).filled(),
             ))
         }
         Key::Marker(s) => {
-            let half = (line_h / 2).max(3);
+            let half = (line_h / 2 + 1).max(3);
             let mid = x + len / 2;
             plot.draw(&DashedPathElement::new(
                 vec![(mid, y - half), (mid, y + half)],

@@ -41,10 +41,10 @@ pub(super) fn include_if_near(
 
 /// True when `[lo, hi]` is empty for plotting purposes: zero width, or a width
 /// lost in the rounding noise of the values themselves.
-fn is_degenerate(lo: f64, hi: f64) -> bool {
+pub(super) fn is_degenerate(lo: f64, hi: f64) -> bool {
     let span = hi - lo;
     let scale = lo.abs().max(hi.abs());
-    !(span > 0.0) || span <= scale * 1e-12
+    span.is_nan() || span <= 0.0 || span <= scale * 1e-12
 }
 
 /// Turns an extent into a drawable axis range: widens a degenerate (constant)
@@ -142,7 +142,7 @@ pub(super) fn clip_polyline(run: &[Pt], r: Rect) -> Vec<Vec<Pt>> {
         match clip_segment(w[0], w[1], r) {
             Some((a, b)) => {
                 if cur.last() != Some(&a) {
-                    if cur.len() > 0 {
+                    if !cur.is_empty() {
                         pieces.push(std::mem::take(&mut cur));
                     }
                     cur.push(a);
@@ -171,7 +171,7 @@ pub(super) fn clip_polyline(run: &[Pt], r: Rect) -> Vec<Vec<Pt>> {
 /// returned unchanged.
 pub(super) fn decimate(points: &[Pt], x_lo: f64, x_hi: f64, columns: usize) -> Vec<Pt> {
     let n = points.len();
-    if columns == 0 || n <= 4 * columns || !(x_hi > x_lo) {
+    if columns == 0 || n <= 4 * columns || x_hi.is_nan() || x_lo.is_nan() || x_hi <= x_lo {
         return points.to_vec();
     }
     let scale = columns as f64 / (x_hi - x_lo);

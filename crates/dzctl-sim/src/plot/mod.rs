@@ -8,27 +8,31 @@
 //! Behaviour worth knowing:
 //!
 //! * Non-finite samples (NaN, ±inf) are skipped and break the line.
-//! * Without an explicit range the x axis is fitted tightly to the data and
-//!   the y axis gets a 5 % margin; bands are included in the automatic y
-//!   range only if that does not stretch it beyond 10× the data span (pass
-//!   [`Panel::y_range`] to force a view). Constant data get a symmetric range
-//!   around the value.
+//! * Without an explicit range the x axis is fitted tightly to the data (a
+//!   5 % margin is added when some series' x is not non-decreasing, e.g. a
+//!   phase portrait) and the y axis gets a 5 % margin. Bands are included
+//!   in the automatic y range only if that does not stretch it beyond 10×
+//!   the data span (pass [`Panel::y_range`] to force a view). Constant data
+//!   get a symmetric range around the value. Histograms get extra headroom
+//!   so the legend sits above the bars.
 //! * Everything outside an explicit range is clipped at the axes.
 //! * Long series are decimated per pixel column keeping each column's first,
 //!   minimum, maximum and last sample, so spikes stay visible.
 //! * Colours come from the Okabe–Ito colour-blind-safe [`PALETTE`].
+//! * The legend (entries with non-empty labels) goes to the spot, among 25
+//!   candidates and up to three column layouts, that covers the fewest
+//!   drawn segments.
 //! * Text is rendered with an embedded DejaVu Sans (see
 //!   `assets/DejaVuSans-LICENSE.txt`), so no system font libraries are
 //!   needed.
 
 use std::fmt;
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 
 use plotters::prelude::*;
-use plotters::style::{register_font, FontStyle};
 
 mod draw;
+mod font;
 mod geom;
 mod ticks;
 
@@ -163,8 +167,9 @@ pub struct Histogram {
     pub x_label: String,
     /// Samples; non-finite ones are left out (and counted in the legend).
     pub values: Vec<f64>,
-    /// Number of equal-width bins over the finite data range; 0 chooses
-    /// `√n` bins clamped to 5..=60.
+    /// Number of equal-width bins over the finite data range (at most 4096);
+    /// 0 chooses `√n` bins clamped to 5..=60. Constant data always get one
+    /// bar centred on the value.
     pub bins: usize,
     /// Vertical markers such as a mean or a bound.
     pub markers: Vec<VLine>,
@@ -215,25 +220,6 @@ impl fmt::Display for PlotError {
 }
 
 impl std::error::Error for PlotError {}
-
-/// The embedded DejaVu Sans, registered with plotters' ab_glyph backend.
-static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
-
-/// Registers the embedded font once per process. It must happen before any
-/// plotters `FontDesc` is created: plotters resolves the font when the
-/// descriptor is built, not when text is drawn.
-fn ensure_font() -> Result<(), PlotError> {
-    static REGISTERED: OnceLock<bool> = OnceLock::new();
-    let ok =
-        *REGISTERED.get_or_init(|| register_font("sans-serif", FontStyle::Normal, FONT).is_ok());
-    if ok {
-        Ok(())
-    } else {
-        Err(PlotError::Render(
-            "embedded font could not be parsed".into(),
-        ))
-    }
-}
 
 #[derive(Clone, Copy)]
 enum Format {
@@ -311,7 +297,7 @@ fn render(
 ) -> Result<(), PlotError> {
     let format = output_format(path)?;
     check_size(size)?;
-    ensure_font()?;
+    font::ensure_registered()?;
     let io_err = |message: String| PlotError::Io {
         path: path.to_path_buf(),
         message,
@@ -323,11 +309,7 @@ fn render(
             let mut buf = vec![0u8; size.0 as usize * size.1 as usize * 3];
             {
                 let root = BitMapBackend::with_buffer(&mut buf, size).into_drawing_area();
-                let stroke = draw::Stroke {
-                    width: 2,
-                    emulate: true,
-                };
-                draw::draw_grid(&root, title, cells, columns, stroke)?;
+                draw::draw_grid(&root, title, cells, columns, draw::Opts::BITMAP)?;
                 root.present().map_err(draw::render_err)?;
             }
             let mut file = BitMapBackend::new(path, size);
@@ -339,11 +321,7 @@ fn render(
             let mut svg = String::new();
             {
                 let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-                let stroke = draw::Stroke {
-                    width: 2,
-                    emulate: false,
-                };
-                draw::draw_grid(&root, title, cells, columns, stroke)?;
+                draw::draw_grid(&root, title, cells, columns, draw::Opts::SVG)?;
                 root.present().map_err(draw::render_err)?;
             }
             std::fs::write(path, svg).map_err(|e| io_err(e.to_string()))
@@ -476,6 +454,54 @@ mod tests {
             ..h.clone()
         };
         render_histograms("hist", &[h, h_nan], 2, &dir.join("hist.png"), (800, 400)).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn histograms_render_with_markers_and_note() {
+        let dir = temp_dir("hist");
+        let values: Vec<f64> = (0..400)
+            .map(|i| {
+                if i == 7 {
+                    f64::NAN
+                } else {
+                    (f64::from(i) * 0.37).sin()
+                }
+            })
+            .collect();
+        let h = Histogram {
+            title: "(a) spread".into(),
+            x_label: "deviation d [mm]".into(),
+            values,
+            bins: 20,
+            markers: vec![VLine {
+                x: 0.5,
+                label: "bound".into(),
+            }],
+        };
+        let svg = dir.join("h.svg");
+        render_histograms(
+            "Histograms",
+            &[h.clone(), h.clone(), h],
+            2,
+            &svg,
+            (900, 600),
+        )
+        .unwrap();
+        let text = std::fs::read_to_string(&svg).unwrap();
+        for needle in [
+            "Histograms",
+            "(a) spread",
+            "deviation d [mm]",
+            "count",
+            "bound",
+            "1 non-finite omitted",
+        ] {
+            assert!(text.contains(needle), "{needle:?} missing from SVG");
+        }
+        let png = dir.join("H.PNG");
+        render_histograms("Histograms", &[Histogram::default()], 1, &png, (300, 200)).unwrap();
+        assert_eq!(png_size(&std::fs::read(&png).unwrap()), (300, 200));
         let _ = std::fs::remove_dir_all(&dir);
     }
 
