@@ -19,7 +19,7 @@
 //! | module | what | equations |
 //! |---|---|---|
 //! | [`deadzone`] | dead zones, saturations | (2), (28), (46), (61), (69), (70), (82), (88) |
-//! | [`reference`] | reference model `(a_m/(p+a_m))² r` | Theorem 2 |
+//! | [`mod@reference`] | reference model `(a_m/(p+a_m))² r` | Theorem 2 |
 //! | [`observer`] | x̂1, x̂2, θ̂ | (7), (41), (48), (54) |
 //! | [`controller`] | e1, T_1, T_1f, x_2df, e2, u_nc | (58), (67), (74)–(76), (80), (85) |
 //! | [`law`] | the continuous-time face | all of the above |

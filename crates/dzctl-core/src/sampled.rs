@@ -14,7 +14,7 @@
 //! # Integration and accuracy
 //! The reference model is advanced exactly ([`ReferenceModel::advance_exact`]). The other five
 //! states use the exponential integrator of [`crate::expint`] with linear parts `λ = 1/τ_T1` for
-//! T_1f, `a_2` for x̂2 and an upper bound of the x̂1 rate ([`ObserverState::x1_rate_bound`]) for
+//! T_1f, `a_2` for x̂2 and an upper bound of the x̂1 rate ([`crate::ObserverState::x1_rate_bound`]) for
 //! x̂1, so the step is stable for any `dt`, however far above τ_T1. With the applied input held,
 //! the states agree with the continuous-time equations to second order in `dt`; the closed loop,
 //! whose input is held for `dt`, agrees with the continuous-time loop to first order (the
