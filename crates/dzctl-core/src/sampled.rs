@@ -41,7 +41,7 @@ use core::fmt;
 use crate::expint::EtdCoeffs;
 use crate::known::KnownTerms;
 use crate::law::{Drive, FilterPolicy, Inputs, LoopState, Signals};
-use crate::params::{InitialState, ParamError, Params};
+use crate::params::{InitialState, ParamError, ParamErrorKind, Params};
 use crate::reference::ReferenceModel;
 
 /// Operating mode.
@@ -102,6 +102,13 @@ pub struct Options {
     pub fault_hold_samples: u32,
     /// Input applied after `fault_hold_samples` consecutive faults; `None` means `u_min`.
     pub fault_fallback_u: Option<f64>,
+    /// Longest integration sub-step inside one sample; `None` means `10·τ_T1`. The T_1f filter
+    /// itself is exact for any step, but the law uses `dT_1f/dt = (T_1 − T_1f)/τ_T1`, which
+    /// multiplies the step's integration error by `1/τ_T1`; sub-steps keep that error small when
+    /// the sample time is far above τ_T1.
+    pub max_substep: Option<f64>,
+    /// Most sub-steps in one sample (bounds the cost of a step), at least 1.
+    pub max_substeps: u32,
 }
 
 impl Default for Options {
@@ -110,6 +117,8 @@ impl Default for Options {
             manual_filters: FilterPolicy::Hold,
             fault_hold_samples: 10,
             fault_fallback_u: None,
+            max_substep: None,
+            max_substeps: 64,
         }
     }
 }
@@ -186,6 +195,9 @@ pub struct Controller {
     fallback_u: f64,
     state: LoopState,
     mode: Mode,
+    /// The mode in force over the interval that ends at the next sample (that of the last output).
+    interval_mode: Mode,
+    substep: f64,
     prev: Option<Sample>,
     u_applied: f64,
     gap: Gap,
@@ -213,6 +225,25 @@ impl Controller {
             Mode::Manual { u } => p.check_input("manual_u", u)?,
             Mode::Auto => fallback_u,
         };
+        let substep = opts.max_substep.unwrap_or(10.0 * p.tau_t1);
+        if !(substep.is_finite() && substep > 0.0) {
+            return Err(ParamError {
+                field: "max_substep",
+                value: substep,
+                kind: if substep.is_finite() {
+                    ParamErrorKind::NotPositive
+                } else {
+                    ParamErrorKind::NotFinite
+                },
+            });
+        }
+        if opts.max_substeps == 0 {
+            return Err(ParamError {
+                field: "max_substeps",
+                value: 0.0,
+                kind: ParamErrorKind::NotPositive,
+            });
+        }
         let state = LoopState::from_initial(&init);
         let rest = Inputs {
             x1: init.x1_hat,
@@ -234,6 +265,8 @@ impl Controller {
             fallback_u,
             state,
             mode,
+            interval_mode: mode,
+            substep,
             prev: None,
             u_applied: u0,
             gap: Gap::EMPTY,
@@ -317,13 +350,16 @@ impl Controller {
                         known: prev.known.lerp(&cur.known, w),
                     }
                 };
-                self.advance(&mut next, &from, &to, gap.dt[i], gap.u[i]);
+                self.advance_substeps(&mut next, &from, &to, gap.dt[i], gap.u[i]);
                 from = to;
             }
         }
-        let manual_hold = matches!(self.mode, Mode::Manual { .. })
-            && self.opts.manual_filters == FilterPolicy::Hold;
-        if manual_hold {
+        // With `Hold`, the filters were held over an interval driven in manual mode (or are held
+        // from now on): they start at rest at this sample, also at the first automatic one.
+        let held = self.opts.manual_filters == FilterPolicy::Hold
+            && (matches!(self.mode, Mode::Manual { .. })
+                || matches!(self.interval_mode, Mode::Manual { .. }));
+        if held {
             next.start_bumpless(&self.p, x1, &known);
         }
         // Checked after the bumpless restart, which can overflow too (T_1f = T_1 divides by −f_1a).
@@ -350,6 +386,7 @@ impl Controller {
         }
         self.consecutive_faults = 0;
         self.u_applied = sig.u;
+        self.interval_mode = self.mode;
         self.last = sig;
         Output {
             signals: sig,
@@ -371,6 +408,7 @@ impl Controller {
             Mode::Auto => self.u_applied,
         };
         self.u_applied = u;
+        self.interval_mode = self.mode;
         let mut signals = self.last;
         signals.u = u;
         Output {
@@ -382,11 +420,51 @@ impl Controller {
         }
     }
 
-    /// Advances `st` over `h` with the applied input `u` held (see the module docs).
+    /// Advances `st` over `h` in equal sub-steps of at most [`Options::max_substep`] (at most
+    /// [`Options::max_substeps`] of them), the measurement and known terms interpolated linearly.
+    fn advance_substeps(
+        &mut self,
+        st: &mut LoopState,
+        prev: &Sample,
+        cur: &Sample,
+        h: f64,
+        u: f64,
+    ) {
+        let n = libm::ceil(h / self.substep);
+        let n = if n < 1.0 {
+            1
+        } else if n > self.opts.max_substeps as f64 {
+            self.opts.max_substeps
+        } else {
+            n as u32
+        };
+        if n == 1 {
+            self.advance(st, prev, cur, h, u);
+            return;
+        }
+        let hs = h / n as f64;
+        let mut from = *prev;
+        for k in 1..=n {
+            let w = k as f64 / n as f64;
+            let to = if k == n {
+                *cur
+            } else {
+                Sample {
+                    x1: prev.x1 + w * (cur.x1 - prev.x1),
+                    r: prev.r,
+                    known: prev.known.lerp(&cur.known, w),
+                }
+            };
+            self.advance(st, &from, &to, hs, u);
+            from = to;
+        }
+    }
+
+    /// Advances `st` over one step `h` with the applied input `u` held (see the module docs).
     fn advance(&mut self, st: &mut LoopState, prev: &Sample, cur: &Sample, h: f64, u: f64) {
         let p = self.p;
-        let filters_run =
-            matches!(self.mode, Mode::Auto) || self.opts.manual_filters == FilterPolicy::Run;
+        let filters_run = matches!(self.interval_mode, Mode::Auto)
+            || self.opts.manual_filters == FilterPolicy::Run;
         let filters = if filters_run {
             FilterPolicy::Run
         } else {

@@ -79,10 +79,8 @@ fn held_input_converges_at_second_order() {
     }
     let reference = y;
 
-    let mut errs = Vec::new();
-    for dt in [0.02, 0.01, 0.005] {
-        let mut c =
-            Controller::new(p, init, Mode::Manual { u: u0 }, opts(FilterPolicy::Run)).unwrap();
+    let run = |dt: f64, o: Options| {
+        let mut c = Controller::new(p, init, Mode::Manual { u: u0 }, o).unwrap();
         let n = (t_end / dt).round() as usize;
         for k in 0..=n {
             let t = k as f64 * dt;
@@ -91,9 +89,17 @@ fn held_input_converges_at_second_order() {
             assert!(out.fault.is_none());
             assert_eq!(out.u(), u0);
         }
-        let e = max_abs_diff(&c.state().to_array(), &reference);
-        errs.push(e);
-    }
+        max_abs_diff(&c.state().to_array(), &reference)
+    };
+    // One exponential step per sample: the scheme's own order.
+    let single = Options {
+        max_substeps: 1,
+        ..opts(FilterPolicy::Run)
+    };
+    let errs: Vec<f64> = [0.02, 0.01, 0.005]
+        .iter()
+        .map(|&dt| run(dt, single))
+        .collect();
     let ord = orders(&errs);
     println!(
         "(a) held input: errors {} for dt = 0.02, 0.01, 0.005; orders {ord:.3?}",
@@ -103,6 +109,11 @@ fn held_input_converges_at_second_order() {
         assert!(*o > 1.7, "order {o:.3} (errors {errs:?})");
     }
     assert!(errs[2] < 1e-4);
+    // Sub-steps of at most 10·τ_T1 (the default) make a long sample as accurate as short ones.
+    let e_sub = run(0.05, opts(FilterPolicy::Run));
+    let e_one = run(0.05, single);
+    println!("(a) dt = 0.05: one step {e_one:.3e}, default sub-steps {e_sub:.3e}");
+    assert!(e_sub < e_one / 10.0, "{e_sub} vs {e_one}");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -780,8 +791,14 @@ fn manual_hold_starts_bumpless() {
         (out.signals.t1f - out.signals.t1).abs()
     );
     assert_eq!(out.mode, Mode::Auto);
-    // After one sample from rest, y_d has moved by O(a_m² (r − y) dt²) only.
-    assert!(out.signals.e1.abs() < 0.1 * p.eps);
+    // The last interval was driven in manual mode with the filters held: the first automatic
+    // sample starts them at rest (e1 = 0, ẏ_d = 0, T1f = T1), as the module docs promise.
+    assert_eq!(out.signals.e1, 0.0);
+    assert_eq!(out.signals.yd_dot, 0.0);
+    assert!((out.signals.t1f - out.signals.t1).abs() <= 1e-15 * out.signals.t1);
+    // and from the next sample on the filters run
+    let out2 = c.step(x[0], 0.01, plant.known(x[0]), dt);
+    assert!(out2.signals.yd_dot != 0.0);
 }
 
 #[test]

@@ -217,12 +217,16 @@ impl Sink for MetricsAccumulator {
         if !row.closed {
             return;
         }
-        if self.first_closed {
+        // Closed-loop integrals weigh each row by the interval since the previous closed row;
+        // the interval before the first closed row belongs to the open loop.
+        let dt = if self.first_closed {
             self.first_closed = false;
             m.x1_at_close = row.x[0];
+            0.0
         } else {
-            self.closed_time += dt;
-        }
+            dt
+        };
+        self.closed_time += dt;
         widen(&mut m.r_closed_range, row.r);
         m.max_abs_e1_closed = m.max_abs_e1_closed.max(s.e1.abs());
         if s.e1.abs() > c.eps {

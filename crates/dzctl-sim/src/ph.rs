@@ -44,11 +44,16 @@ impl PhModel {
         self.charge_excess(h, a_tot) - h - self.m_u
     }
 
-    /// Anion charge minus nothing: `K_w/H + A_tot K_a/(K_a+H) + B_u(K_b1 H + 2K_b1K_b2)/(H²+K_b1H+K_b1K_b2)`.
+    /// Anion charge: `K_w/H + A_tot K_a/(K_a+H) + carbonate_charge(H)`.
     fn charge_excess(&self, h: f64, a_tot: f64) -> f64 {
-        let carb = self.b_u * (self.k_b1 * h + 2.0 * self.k_b1 * self.k_b2)
-            / (h * h + self.k_b1 * h + self.k_b1 * self.k_b2);
-        self.k_w / h + a_tot * self.k_a / (self.k_a + h) + carb
+        self.k_w / h + a_tot * self.k_a / (self.k_a + h) + self.carbonate_charge(h)
+    }
+
+    /// Charge carried by the buffer's anions, `[HCO₃⁻] + 2[CO₃²⁻]`
+    /// `= B_u (K_b1 H + 2 K_b1 K_b2)/(H² + K_b1 H + K_b1 K_b2)`.
+    fn carbonate_charge(&self, h: f64) -> f64 {
+        self.b_u * (self.k_b1 * h + 2.0 * self.k_b1 * self.k_b2)
+            / (h * h + self.k_b1 * h + self.k_b1 * self.k_b2)
     }
 
     /// The pH reached with base `c_b` and acid `a_tot`: the root of the charge balance in
@@ -142,10 +147,14 @@ mod tests {
 
     #[test]
     fn carbonate_carries_two_charges() {
-        // At very high pH all carbonate is CO3^2-: the buffer term tends to 2 B_u.
         let m = model();
-        let h = 1e-13;
-        let carb = m.charge_excess(h, 0.0) - m.k_w / h;
-        assert!((carb - 2.0 * m.b_u).abs() < 1e-6 * m.b_u);
+        // At high pH all carbonate is CO3^2-: the buffer term tends to 2 B_u (relative error
+        // H/K_b2); between the two pK values it is HCO3^-: B_u.
+        let high = m.carbonate_charge(1e-16);
+        assert!((high - 2.0 * m.b_u).abs() < 1e-5 * m.b_u, "{high}");
+        let mid = m.carbonate_charge((m.k_b1 * m.k_b2).sqrt());
+        assert!((mid - m.b_u).abs() < 1e-3 * m.b_u, "{mid}");
+        // at low pH the buffer is H2CO3 and carries no charge
+        assert!(m.carbonate_charge(1e-2) < 1e-4 * m.b_u);
     }
 }
