@@ -11,6 +11,7 @@
 //! | [`metrics`] | streaming metrics behind the claims |
 //! | [`claims`] | the claims report |
 //! | [`plot`], [`figures`] | plotting and the paper's figures |
+//! | [`sweep`] | Monte-Carlo sweeps: distributions, parallel runs, shards, summaries |
 
 pub mod claims;
 pub mod command;
@@ -24,3 +25,4 @@ pub mod record;
 pub mod run;
 pub mod scenario;
 pub mod signal;
+pub mod sweep;

@@ -1,6 +1,13 @@
 //! `dzctl sweep` and `dzctl sweep-merge`: Monte-Carlo sweeps over scenario parameters.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use dzctl_sim::sweep::{
+    self, execute, merge as merge_shards, write_outputs, ExecOptions, Manifest, Shard, Summary,
+    Sweep,
+};
+use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::error::CliError;
 
@@ -9,21 +16,156 @@ use crate::error::CliError;
 pub struct SweepArgs {
     /// The sweep file (TOML; schema in docs/sweeps.md).
     pub sweep: PathBuf,
+    /// Output folder (default: out/sweep-<name>, or out/sweep-<name>-shard-K-of-N with --shard).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Run only slice K of N (K from 1 to N): the runs i with i % N == K - 1. Merge the
+    /// slices with `dzctl sweep-merge`.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Worker threads (default: one per core, or RAYON_NUM_THREADS).
+    #[arg(long, short = 'j', value_name = "N")]
+    pub threads: Option<usize>,
+    /// Also write each run's time series to <out>/traces/run-<index>.csv.
+    #[arg(long)]
+    pub keep_traces: bool,
+    /// Do not draw histograms.png / histograms.svg.
+    #[arg(long)]
+    pub no_plots: bool,
 }
 
 /// Arguments of `dzctl sweep-merge`.
 #[derive(clap::Args, Debug)]
 pub struct MergeArgs {
-    /// Shard output folders.
+    /// Shard output folders (each written by `dzctl sweep --shard K/N`).
+    #[arg(required = true)]
     pub shards: Vec<PathBuf>,
+    /// Output folder (default: out/sweep-<name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Do not draw histograms.png / histograms.svg.
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+fn progress_bar(len: usize) -> ProgressBar {
+    let pb = ProgressBar::new(len as u64);
+    pb.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {pos}/{len} runs, {per_sec}, eta {eta}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    pb
+}
+
+fn report(sm: &Summary, dir: &Path, files: &[PathBuf]) {
+    println!(
+        "  {} finished, {} failed; claims held (of finished runs):",
+        sm.ok, sm.failed
+    );
+    for c in &sm.claims {
+        println!(
+            "    {:<24} {}",
+            c.id,
+            c.fraction
+                .map_or("–".into(), |f| format!("{:6.2}%", 100.0 * f))
+        );
+    }
+    if let Some(f) = sm.failures.first() {
+        println!("  first failure: run {}: {}", f.index, f.error);
+    }
+    let names: Vec<String> = files
+        .iter()
+        .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .collect();
+    println!("  wrote {} to {}", names.join(", "), dir.display());
 }
 
 /// Runs a sweep.
-pub fn run(_a: SweepArgs) -> Result<(), CliError> {
-    Err(CliError::Input("sweep: not available yet".into()))
+pub fn run(a: SweepArgs) -> Result<(), CliError> {
+    let sw = Sweep::load(&a.sweep).map_err(|e| CliError::Input(e.to_string()))?;
+    let shard: Option<Shard> = a
+        .shard
+        .as_deref()
+        .map(str::parse)
+        .transpose()
+        .map_err(|e: sweep::SweepError| CliError::Input(e.to_string()))?;
+    if a.threads == Some(0) {
+        return Err(CliError::Input("--threads: must be at least 1".into()));
+    }
+    let dir = a.out.unwrap_or_else(|| {
+        let name = match shard {
+            Some(s) => format!("sweep-{}-shard-{}-of-{}", sw.name, s.k, s.n),
+            None => format!("sweep-{}", sw.name),
+        };
+        PathBuf::from("out").join(name)
+    });
+    std::fs::create_dir_all(&dir).map_err(|e| CliError::io(&dir, &e))?;
+    let traces = dir.join("traces");
+    if a.keep_traces {
+        std::fs::create_dir_all(&traces).map_err(|e| CliError::io(&traces, &e))?;
+    }
+    let n = sweep::indices(&sw, shard).len();
+    let threads = a.threads.unwrap_or_else(sweep::current_threads);
+    let pb = progress_bar(n);
+    let t0 = Instant::now();
+    let opts = ExecOptions {
+        shard,
+        threads: a.threads,
+        trace_dir: a.keep_traces.then_some(traces.as_path()),
+    };
+    let records = execute(&sw, &opts, &|| pb.inc(1)).map_err(CliError::Run)?;
+    pb.finish_and_clear();
+    let t_runs = t0.elapsed().as_secs_f64();
+    let manifest = Manifest::new(&sw, shard);
+    let t1 = Instant::now();
+    let (sm, files) =
+        write_outputs(&dir, &manifest, &records, !a.no_plots).map_err(CliError::Run)?;
+    let t_out = t1.elapsed().as_secs_f64();
+    let scope = match shard {
+        Some(s) => format!("shard {s}: {n} of {} runs", sw.runs),
+        None => format!("{n} runs"),
+    };
+    println!(
+        "{}: {scope} in {:.2} s on {threads} thread{} ({:.0} runs/s), outputs {:.2} s",
+        sw.name,
+        t_runs,
+        if threads == 1 { "" } else { "s" },
+        n as f64 / t_runs.max(1e-9),
+        t_out
+    );
+    report(&sm, &dir, &files);
+    Ok(())
 }
 
 /// Merges shard outputs.
-pub fn merge(_a: MergeArgs) -> Result<(), CliError> {
-    Err(CliError::Input("sweep-merge: not available yet".into()))
+pub fn merge(a: MergeArgs) -> Result<(), CliError> {
+    let (manifest, records) =
+        merge_shards(&a.shards).map_err(|e| CliError::Input(e.to_string()))?;
+    let dir = a
+        .out
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("sweep-{}", manifest.name)));
+    if let Ok(out) = dir.canonicalize() {
+        for s in &a.shards {
+            if s.canonicalize().ok().as_deref() == Some(out.as_path()) {
+                return Err(CliError::Input(format!(
+                    "--out {}: is one of the shard folders; choose another folder",
+                    dir.display()
+                )));
+            }
+        }
+    }
+    let (sm, files) =
+        write_outputs(&dir, &manifest, &records, !a.no_plots).map_err(CliError::Run)?;
+    println!(
+        "{}: merged {} shard{} into {} runs",
+        manifest.name,
+        a.shards.len(),
+        if a.shards.len() == 1 { "" } else { "s" },
+        records.len()
+    );
+    report(&sm, &dir, &files);
+    Ok(())
 }

@@ -1,0 +1,348 @@
+//! Monte-Carlo sweeps: a base scenario, distributions over its numeric fields, N runs in
+//! parallel with per-run seeds derived from (seed, run index), per-run metrics and claims,
+//! quantile summaries, shards and their merge. The file format and the outputs are documented
+//! in `docs/sweeps.md`.
+//!
+//! | item | what |
+//! |---|---|
+//! | [`Sweep`] | a validated sweep file; [`Sweep::draw`] and [`Sweep::scenario`] give run i |
+//! | [`Shard`] | `K/N`, 1-based: shard K runs the indices i with `i % N == K − 1` |
+//! | [`execute`] | runs a sweep (or one shard) on the current rayon pool |
+//! | [`RunRecord`], [`METRICS`] | one run's row of `runs.csv` |
+//! | [`write_outputs`], [`read_output`], [`merge`] | output folders and shard merging |
+//! | [`summarize`], [`Summary`] | the quantile summary (`summary.json`, `summary.md`) |
+//!
+//! Determinism: the draws of run i come from ChaCha8 streams keyed by (seed, field) on stream
+//! number i, the run is sequential, and records are kept in index order, so `runs.csv` and the
+//! summary do not depend on the number of threads or on sharding.
+
+use std::fmt;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::Path;
+use std::str::FromStr;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::claims::{evaluate, metrics_config};
+use crate::metrics::{Metrics, MetricsAccumulator};
+use crate::record::Trace;
+use crate::run::run;
+use crate::scenario::Scenario;
+
+mod dist;
+mod path;
+mod spec;
+mod summary;
+mod table;
+
+pub use dist::{fnv1a, run_seed, standard_normal_mass, stream, Dist, MIN_TRUNCATED_MASS};
+pub use spec::{Draw, Sweep, Vary, MAX_RUNS};
+pub use summary::{
+    histograms, quantile, stats, summarize, to_markdown, ClaimRate, Failure, NamedStats, Stats,
+    Summary,
+};
+pub use table::{
+    merge, read_output, read_runs_csv, write_outputs, write_runs_csv, Manifest, OUTPUT_FILES,
+};
+
+/// A rejected sweep file, shard spec or shard folder: where and why, in one line.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepError {
+    /// The file or folder, when known.
+    pub file: Option<String>,
+    /// The field (`runs`, `vary #2 (plant.a_cbi)`, `--shard`), or empty for a syntax error.
+    pub field: String,
+    /// What is wrong, with the value.
+    pub message: String,
+}
+
+impl fmt::Display for SweepError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if let Some(file) = &self.file {
+            write!(f, "{file}: ")?;
+        }
+        if self.field.is_empty() {
+            write!(f, "{}", self.message)
+        } else {
+            write!(f, "{}: {}", self.field, self.message)
+        }
+    }
+}
+
+impl std::error::Error for SweepError {}
+
+/// Slice `k` of `n` (1-based `k`): the run indices i with `i % n == k − 1`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// Which slice, 1..=n.
+    pub k: usize,
+    /// Number of slices, ≥ 1.
+    pub n: usize,
+}
+
+impl Shard {
+    /// Whether run `index` belongs to this shard.
+    #[must_use]
+    pub fn contains(&self, index: usize) -> bool {
+        index % self.n == self.k - 1
+    }
+
+    /// The run indices of this shard among `runs`, increasing.
+    pub fn indices(&self, runs: usize) -> impl Iterator<Item = usize> {
+        (self.k - 1..runs).step_by(self.n)
+    }
+}
+
+impl fmt::Display for Shard {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}/{}", self.k, self.n)
+    }
+}
+
+impl FromStr for Shard {
+    type Err = SweepError;
+
+    fn from_str(s: &str) -> Result<Self, SweepError> {
+        let bad = |why: &str| SweepError {
+            file: None,
+            field: "--shard".into(),
+            message: format!("`{s}`: {why}"),
+        };
+        let (k, n) = s
+            .split_once('/')
+            .ok_or_else(|| bad("expected K/N, like 1/4 (K from 1 to N)"))?;
+        let k: usize = k
+            .trim()
+            .parse()
+            .map_err(|_| bad("K is not a whole number; expected K/N, like 1/4"))?;
+        let n: usize = n
+            .trim()
+            .parse()
+            .map_err(|_| bad("N is not a whole number; expected K/N, like 1/4"))?;
+        if n == 0 {
+            return Err(bad("N must be at least 1"));
+        }
+        if k == 0 || k > n {
+            return Err(bad(&format!(
+                "K must lie between 1 and N = {n} (shards are numbered from 1)"
+            )));
+        }
+        Ok(Self { k, n })
+    }
+}
+
+/// One per-run metric: its column name, meaning, and how it comes from [`Metrics`].
+#[derive(Clone, Copy, Debug)]
+pub struct MetricDef {
+    /// Column name in `runs.csv`.
+    pub name: &'static str,
+    /// What it is.
+    pub description: &'static str,
+    /// Extraction from a run's metrics.
+    pub get: fn(&Metrics) -> f64,
+}
+
+/// The per-run metrics of `runs.csv`, in column order.
+pub const METRICS: [MetricDef; 11] = [
+    MetricDef {
+        name: "max_abs_e1_settled",
+        description: "max |e1| after the settling time",
+        get: |m| m.max_abs_e1_settled,
+    },
+    MetricDef {
+        name: "max_abs_e1_closed",
+        description: "max |e1| from the loop closure on",
+        get: |m| m.max_abs_e1_closed,
+    },
+    MetricDef {
+        name: "iae_e1",
+        description: "IAE: integral of |e1| over the closed loop",
+        get: |m| m.iae_e1,
+    },
+    MetricDef {
+        name: "iae_tracking",
+        description: "integral of |x1 - y_d| over the closed loop",
+        get: |m| m.iae_tracking,
+    },
+    MetricDef {
+        name: "max_abs_tracking_settled",
+        description: "max |x1 - y_d| after the settling time",
+        get: |m| m.max_abs_tracking_settled,
+    },
+    MetricDef {
+        name: "u_total_variation",
+        description: "total variation of u over the closed loop",
+        get: |m| m.u_total_variation,
+    },
+    MetricDef {
+        name: "u_reversal_rate",
+        description: "reversals of u per time unit (chattering measure)",
+        get: |m| m.u_reversal_rate,
+    },
+    MetricDef {
+        name: "saturation_fraction",
+        description: "fraction of the closed loop with u_nc outside [u_min, u_max]",
+        get: |m| m.saturation_fraction,
+    },
+    MetricDef {
+        name: "max_abs_x1_bar",
+        description: "max |x1_hat - x1| over the run",
+        get: |m| m.max_abs_x1_bar,
+    },
+    MetricDef {
+        name: "theta1_final",
+        description: "final theta_hat[0]",
+        get: |m| m.theta_final[0],
+    },
+    MetricDef {
+        name: "theta2_final",
+        description: "final theta_hat[1]",
+        get: |m| m.theta_final[1],
+    },
+];
+
+/// What became of one run.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Outcome {
+    /// The run finished.
+    Ok {
+        /// One value per entry of [`METRICS`].
+        metrics: Vec<f64>,
+        /// Whether each claim held, in [`Sweep::claim_ids`] order.
+        holds: Vec<bool>,
+    },
+    /// The drawn scenario was invalid, or the run failed; the message says why.
+    Failed(String),
+}
+
+/// One row of `runs.csv`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunRecord {
+    /// Run index (0-based).
+    pub index: usize,
+    /// The run's sensor seed.
+    pub seed: u64,
+    /// The drawn values, one per vary entry.
+    pub values: Vec<f64>,
+    /// Metrics and claims, or the error.
+    pub outcome: Outcome,
+}
+
+/// How to execute a sweep.
+#[derive(Clone, Debug, Default)]
+pub struct ExecOptions<'a> {
+    /// Run only this slice.
+    pub shard: Option<Shard>,
+    /// Run on a pool with this many threads (None: the current rayon pool).
+    pub threads: Option<usize>,
+    /// Write each run's time series as `run-<index>.csv` into this folder.
+    pub trace_dir: Option<&'a Path>,
+}
+
+/// Threads of the current rayon pool (what [`execute`] uses without `threads`).
+#[must_use]
+pub fn current_threads() -> usize {
+    rayon::current_num_threads()
+}
+
+/// The indices a sweep (or shard) runs.
+#[must_use]
+pub fn indices(sweep: &Sweep, shard: Option<Shard>) -> Vec<usize> {
+    match shard {
+        Some(s) => s.indices(sweep.runs).collect(),
+        None => (0..sweep.runs).collect(),
+    }
+}
+
+/// Runs a sweep (or the shard of `opts`) in parallel and returns the records in index order.
+/// `progress` is called from the worker threads after each run.
+///
+/// # Errors
+/// A thread pool that cannot be built, or a time series that cannot be written.
+pub fn execute(
+    sweep: &Sweep,
+    opts: &ExecOptions<'_>,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<RunRecord>, String> {
+    let idx = indices(sweep, opts.shard);
+    let work = || {
+        idx.par_iter()
+            .map(|&i| {
+                let r = run_one(sweep, i, opts.trace_dir);
+                progress();
+                r
+            })
+            .collect::<Result<Vec<_>, String>>()
+    };
+    match opts.threads {
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map_err(|e| format!("cannot start {n} threads: {e}"))?
+            .install(work),
+        None => work(),
+    }
+}
+
+/// Runs one scenario into a metrics accumulator (and a trace when asked), catching panics.
+fn simulate(sc: &Scenario, keep_trace: bool) -> Result<(Metrics, Option<Trace>), String> {
+    let caught = catch_unwind(AssertUnwindSafe(|| {
+        let acc = MetricsAccumulator::new(metrics_config(sc));
+        if keep_trace {
+            let mut sink = (Trace::new(sc.plant.as_plant().extra_names(), 1), acc);
+            run(sc, &mut sink).map(|_| (sink.1.finish(), Some(sink.0)))
+        } else {
+            let mut acc = acc;
+            run(sc, &mut acc).map(|_| (acc.finish(), None))
+        }
+    }));
+    match caught {
+        Ok(Ok(r)) => Ok(r),
+        Ok(Err(e)) => Err(format!("run failed: {e}")),
+        Err(p) => {
+            let msg = p
+                .downcast_ref::<&str>()
+                .map(|s| (*s).to_string())
+                .or_else(|| p.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            Err(format!("run panicked: {msg}"))
+        }
+    }
+}
+
+/// Draws, builds and runs scenario `index`; an invalid draw or a failed run is a
+/// [`Outcome::Failed`] record, not an error.
+///
+/// # Errors
+/// Only when the time series of `trace_dir` cannot be written.
+pub fn run_one(sweep: &Sweep, index: usize, trace_dir: Option<&Path>) -> Result<RunRecord, String> {
+    let draw = sweep.draw(index);
+    let outcome = match sweep.scenario(&draw) {
+        Err(m) => Outcome::Failed(format!("invalid draw: {m}")),
+        Ok(sc) => match simulate(&sc, trace_dir.is_some()) {
+            Err(m) => Outcome::Failed(m),
+            Ok((m, trace)) => {
+                if let (Some(dir), Some(tr)) = (trace_dir, trace) {
+                    tr.write_csv(&dir.join(format!("run-{index:06}.csv")))?;
+                }
+                let report = evaluate(&sc, &m);
+                let holds = sweep
+                    .claim_ids
+                    .iter()
+                    .map(|id| report.claims.iter().any(|c| &c.id == id && c.holds))
+                    .collect();
+                Outcome::Ok {
+                    metrics: METRICS.iter().map(|d| (d.get)(&m)).collect(),
+                    holds,
+                }
+            }
+        },
+    };
+    Ok(RunRecord {
+        index,
+        seed: draw.seed,
+        values: draw.values,
+        outcome,
+    })
+}

@@ -1,0 +1,307 @@
+//! Dotted field paths into a scenario's TOML tree: `plant.a_cbi`, `observer.theta_hat0[1]`,
+//! `command.steps[0][1]`.
+
+use toml::Value;
+
+use crate::scenario::ScenarioFile;
+
+/// One step of a path.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(crate) enum Seg {
+    /// A key of a table.
+    Key(String),
+    /// An index into an array (0-based).
+    Index(usize),
+}
+
+/// A parsed field path with its text.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(crate) struct FieldPath {
+    /// As written.
+    pub text: String,
+    /// Parsed.
+    pub segs: Vec<Seg>,
+}
+
+fn not_a_path(path: &str) -> String {
+    format!(
+        "`{path}` is not a field path; write dotted keys with optional 0-based indices, \
+         like `plant.a_cbi` or `observer.theta_hat0[1]`"
+    )
+}
+
+impl FieldPath {
+    /// Parses `a.b[1].c`.
+    pub(crate) fn parse(path: &str) -> Result<Self, String> {
+        let mut segs = Vec::new();
+        for part in path.split('.') {
+            let (key, mut rest) = match part.find('[') {
+                Some(p) => (&part[..p], &part[p..]),
+                None => (part, ""),
+            };
+            if key.is_empty()
+                || !key
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+            {
+                return Err(not_a_path(path));
+            }
+            segs.push(Seg::Key(key.to_string()));
+            while !rest.is_empty() {
+                let close = rest.find(']').ok_or_else(|| not_a_path(path))?;
+                if !rest.starts_with('[') {
+                    return Err(not_a_path(path));
+                }
+                let idx: usize = rest[1..close].parse().map_err(|_| not_a_path(path))?;
+                segs.push(Seg::Index(idx));
+                rest = &rest[close + 1..];
+            }
+        }
+        Ok(Self {
+            text: path.to_string(),
+            segs,
+        })
+    }
+
+    /// The text of the first `n` segments.
+    fn prefix(&self, n: usize) -> String {
+        let mut s = String::new();
+        for seg in &self.segs[..n] {
+            match seg {
+                Seg::Key(k) => {
+                    if !s.is_empty() {
+                        s.push('.');
+                    }
+                    s.push_str(k);
+                }
+                Seg::Index(i) => s.push_str(&format!("[{i}]")),
+            }
+        }
+        s
+    }
+}
+
+/// What a path points at in a tree.
+#[derive(Debug)]
+pub(crate) enum Lookup<'a> {
+    /// An existing value.
+    Found(&'a Value),
+    /// The parent table exists, the last key does not (an optional field left out, or an
+    /// unknown field).
+    MissingLeaf,
+    /// The path cannot be followed; the message says where.
+    Broken(String),
+}
+
+/// Follows `path` in `root`.
+pub(crate) fn lookup<'a>(root: &'a Value, path: &FieldPath) -> Lookup<'a> {
+    let mut cur = root;
+    let n = path.segs.len();
+    for (k, seg) in path.segs.iter().enumerate() {
+        let last = k + 1 == n;
+        match (seg, cur) {
+            (Seg::Key(key), Value::Table(t)) => match t.get(key) {
+                Some(v) => cur = v,
+                None if last => return Lookup::MissingLeaf,
+                None => {
+                    return Lookup::Broken(format!(
+                        "unknown field `{}`: the scenario has no table `{}`",
+                        path.text,
+                        path.prefix(k + 1)
+                    ))
+                }
+            },
+            (Seg::Index(i), Value::Array(a)) => match a.get(*i) {
+                Some(v) => cur = v,
+                None => {
+                    return Lookup::Broken(format!(
+                        "`{}`: index {i} is out of range (`{}` has {} entries)",
+                        path.text,
+                        path.prefix(k),
+                        a.len()
+                    ))
+                }
+            },
+            (Seg::Key(_), v) => {
+                return Lookup::Broken(format!(
+                    "`{}`: `{}` is {} {}, not a table",
+                    path.text,
+                    path.prefix(k),
+                    article(v),
+                    v.type_str()
+                ))
+            }
+            (Seg::Index(_), v) => {
+                return Lookup::Broken(format!(
+                    "`{}`: `{}` is {} {}, not an array",
+                    path.text,
+                    path.prefix(k),
+                    article(v),
+                    v.type_str()
+                ))
+            }
+        }
+    }
+    Lookup::Found(cur)
+}
+
+fn article(v: &Value) -> &'static str {
+    if matches!(v, Value::Integer(_) | Value::Array(_)) {
+        "an"
+    } else {
+        "a"
+    }
+}
+
+/// Sets `path` in `root` to `value`, inserting the last key when it is missing.
+///
+/// # Errors
+/// As [`lookup`] for a path that cannot be followed.
+pub(crate) fn set(root: &mut Value, path: &FieldPath, value: Value) -> Result<(), String> {
+    if let Lookup::Broken(m) = lookup(root, path) {
+        return Err(m);
+    }
+    let mut cur = root;
+    let n = path.segs.len();
+    for (k, seg) in path.segs.iter().enumerate() {
+        let last = k + 1 == n;
+        cur = match (seg, cur) {
+            (Seg::Key(key), Value::Table(t)) => {
+                if last {
+                    t.insert(key.clone(), value);
+                    return Ok(());
+                }
+                t.get_mut(key).ok_or_else(|| path.text.clone())?
+            }
+            (Seg::Index(i), Value::Array(a)) => {
+                let slot = a.get_mut(*i).ok_or_else(|| path.text.clone())?;
+                if last {
+                    *slot = value;
+                    return Ok(());
+                }
+                slot
+            }
+            _ => return Err(path.text.clone()),
+        };
+    }
+    Ok(())
+}
+
+/// Deserialises a tree into a scenario file.
+pub(crate) fn to_file(v: Value) -> Result<ScenarioFile, String> {
+    v.try_into::<ScenarioFile>()
+        .map_err(|e| e.message().to_string())
+}
+
+/// Checks that `path` can be set to `sample` in `base`: the path exists, or its last key is an
+/// optional field of the schema. `numeric` also requires an existing value to be a float.
+pub(crate) fn check(
+    base: &Value,
+    path: &FieldPath,
+    sample: &Value,
+    numeric: bool,
+) -> Result<(), String> {
+    match lookup(base, path) {
+        Lookup::Broken(m) => Err(m),
+        Lookup::Found(Value::Float(_)) => Ok(()),
+        Lookup::Found(Value::Integer(_)) if numeric => Err(format!(
+            "`{}` is an integer field; only real-valued fields can be varied",
+            path.text
+        )),
+        Lookup::Found(v) if numeric => Err(format!(
+            "`{}` is {} {} (`{v}`), not a number; only numeric fields can be varied",
+            path.text,
+            article(v),
+            v.type_str()
+        )),
+        Lookup::Found(_) => Ok(()),
+        Lookup::MissingLeaf => {
+            let mut trial = base.clone();
+            set(&mut trial, path, sample.clone())?;
+            match to_file(trial) {
+                Ok(file) => {
+                    // A key the schema ignores (e.g. a parameter of a `zero` signal) parses
+                    // but is dropped: setting it would silently change nothing.
+                    let back = Value::try_from(&file).map_err(|e| e.to_string())?;
+                    match lookup(&back, path) {
+                        Lookup::Found(_) => Ok(()),
+                        _ => Err(format!(
+                            "unknown field `{}`: the scenario does not use it (it is dropped \
+                             when the scenario is read)",
+                            path.text
+                        )),
+                    }
+                }
+                Err(m) if m.contains("unknown field") => {
+                    Err(format!("unknown field `{}`: {m}", path.text))
+                }
+                Err(m) => Err(format!("`{}` cannot be set to {sample}: {m}", path.text)),
+            }
+        }
+    }
+}
+
+/// Flattens a table of overrides (`[set]`) into leaf paths: tables are walked, everything else
+/// (numbers, strings, arrays, booleans) is a leaf.
+pub(crate) fn leaves(prefix: &str, t: &toml::Table, out: &mut Vec<(String, Value)>) {
+    for (k, v) in t {
+        let p = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            Value::Table(inner) => leaves(&p, inner, out),
+            _ => out.push((p, v.clone())),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_keys_and_indices() {
+        let p = FieldPath::parse("command.steps[0][1]").unwrap();
+        assert_eq!(
+            p.segs,
+            vec![
+                Seg::Key("command".into()),
+                Seg::Key("steps".into()),
+                Seg::Index(0),
+                Seg::Index(1)
+            ]
+        );
+        for bad in ["", "a..b", "a.", "a[x]", "a[1", "a]1[", "a b", "a[1]x"] {
+            assert!(FieldPath::parse(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn sets_nested_values() {
+        let mut v: Value = toml::from_str("[a]\nb = 1.0\nc = [1.0, 2.0]\n").unwrap();
+        set(
+            &mut v,
+            &FieldPath::parse("a.c[1]").unwrap(),
+            Value::Float(5.0),
+        )
+        .unwrap();
+        set(&mut v, &FieldPath::parse("a.d").unwrap(), Value::Float(6.0)).unwrap();
+        assert_eq!(v["a"]["c"][1].as_float(), Some(5.0));
+        assert_eq!(v["a"]["d"].as_float(), Some(6.0));
+        assert!(set(
+            &mut v,
+            &FieldPath::parse("a.c[2]").unwrap(),
+            Value::Float(0.0)
+        )
+        .is_err());
+        assert!(set(&mut v, &FieldPath::parse("x.y").unwrap(), Value::Float(0.0)).is_err());
+        assert!(set(
+            &mut v,
+            &FieldPath::parse("a.b.c").unwrap(),
+            Value::Float(0.0)
+        )
+        .is_err());
+    }
+}
