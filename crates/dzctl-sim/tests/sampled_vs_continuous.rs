@@ -1,0 +1,301 @@
+//! The sampled-data loop (`run_sampled`: `Controller::step` with a zero-order hold, the plant by
+//! RK4 between samples) converges to the continuous-time loop (`run_continuous`: plant, observer
+//! and controller as one ODE, BDF) as the sample time TS → 0, at first order (the hold).
+//!
+//! Both runs are recorded with `record::Trace`; the continuous one every `TS_MIN`, so that every
+//! sample instant of every TS is one of its rows. The errors are the largest differences of x1
+//! and of u over the sample instants at which both loops are closed (at `t_close` itself the
+//! continuous row still belongs to the open-loop segment, while the sampled controller has
+//! already switched, so u differs there by the jump of the closure, not by the hold).
+
+use dzctl_core::{Controller, FilterPolicy, InitialState, Mode, Options};
+use dzctl_sim::claims::metrics_config;
+use dzctl_sim::metrics::{Metrics, MetricsAccumulator};
+use dzctl_sim::plant::{true_deltas, Plant};
+use dzctl_sim::record::{Row, Sink, Trace};
+use dzctl_sim::run::{run_continuous, run_sampled};
+use dzctl_sim::scenario::Scenario;
+
+const CASE1: &str = include_str!("../../../scenarios/paper-case1.toml");
+const CASE1R: &str = include_str!("../../../scenarios/paper-case1-reachable.toml");
+const CASE2: &str = include_str!("../../../scenarios/paper-case2.toml");
+
+/// The sample times, halving.
+const TS: [f64; 4] = [4e-3, 2e-3, 1e-3, 5e-4];
+/// The continuous run's output spacing: divides every TS.
+const TS_MIN: f64 = 5e-4;
+
+/// A paper scenario with a shorter horizon (keeps the test quick in debug builds).
+fn shortened(text: &str, horizon: f64) -> Scenario {
+    let mut file = Scenario::from_toml_str(text).unwrap().file;
+    file.simulation.horizon = horizon;
+    Scenario::from_file(file).unwrap()
+}
+
+fn col<'a>(tr: &'a Trace, name: &str) -> &'a [f64] {
+    tr.column(name).unwrap()
+}
+
+/// Max |x1_s − x1_c| and max |u_s − u_c| over the sample instants where both loops are closed.
+fn errors(cont: &Trace, samp: &Trace) -> (f64, f64, usize) {
+    let (tc, ts) = (col(cont, "t"), col(samp, "t"));
+    let (xc, xs) = (col(cont, "x1"), col(samp, "x1"));
+    let (uc, us) = (col(cont, "u"), col(samp, "u"));
+    let (cc, cs) = (col(cont, "closed"), col(samp, "closed"));
+    let mut ex = 0.0f64;
+    let mut eu = 0.0f64;
+    let mut n = 0;
+    for k in 0..ts.len() {
+        let j = (ts[k] / TS_MIN).round() as usize;
+        assert!(j < tc.len(), "t = {} beyond the continuous rows", ts[k]);
+        assert!(
+            (tc[j] - ts[k]).abs() <= 1e-9,
+            "grids do not coincide: {} vs {}",
+            tc[j],
+            ts[k]
+        );
+        ex = ex.max((xs[k] - xc[j]).abs());
+        if cc[j] == 1.0 && cs[k] == 1.0 {
+            eu = eu.max((us[k] - uc[j]).abs());
+            n += 1;
+        }
+    }
+    (ex, eu, n)
+}
+
+/// `[1.234e-5, …]`
+fn fmt_e(v: &[f64]) -> String {
+    let parts: Vec<String> = v.iter().map(|x| format!("{x:.3e}")).collect();
+    format!("[{}]", parts.join(", "))
+}
+
+fn observed_orders(e: &[f64]) -> Vec<f64> {
+    e.windows(2).map(|w| (w[0] / w[1]).log2()).collect()
+}
+
+/// Runs the convergence study for one scenario and checks it.
+fn converges_at_first_order(sc: &Scenario) {
+    let extras = sc.plant.as_plant().extra_names();
+    let mut file = sc.file.clone();
+    file.simulation.output_dt = TS_MIN;
+    let csc = Scenario::from_file(file).unwrap();
+    let mut cont = Trace::new(extras, 1);
+    run_continuous(&csc, &mut cont).unwrap();
+    let mut ex = Vec::new();
+    let mut eu = Vec::new();
+    for ts in TS {
+        let mut file = sc.file.clone();
+        file.simulation.output_dt = ts; // a row at every sample
+        let ssc = Scenario::from_file(file).unwrap();
+        let mut samp = Trace::new(extras, 1);
+        let summary = run_sampled(&ssc, ts, &mut samp).unwrap();
+        assert_eq!(summary.faults, 0, "TS = {ts}: faulty samples");
+        let (x, u, n) = errors(&cont, &samp);
+        assert!(n > 100, "TS = {ts}: only {n} closed-loop samples compared");
+        ex.push(x);
+        eu.push(u);
+    }
+    let ox = observed_orders(&ex);
+    let ou = observed_orders(&eu);
+    println!(
+        "{}: TS = {TS:?}\n  max|x1_s − x1_c| = {}, orders {ox:.3?}\n  max|u_s − u_c|   = {}, orders {ou:.3?}",
+        sc.file.name,
+        fmt_e(&ex),
+        fmt_e(&eu)
+    );
+    for (what, e, o) in [("x1", &ex, &ox), ("u", &eu, &ou)] {
+        for w in e.windows(2) {
+            assert!(w[1] < w[0], "{what}: error does not decrease: {}", fmt_e(e));
+        }
+        for &oi in o {
+            assert!(
+                oi >= 0.8,
+                "{what}: observed order {oi:.3} < 0.8 (errors {})",
+                fmt_e(e)
+            );
+        }
+    }
+}
+
+#[test]
+fn case2_sampled_loop_converges_to_continuous() {
+    // closure at 2 min; 2 min of closed loop on the rising pH command
+    converges_at_first_order(&shortened(CASE2, 4.0));
+}
+
+#[test]
+fn case1_reachable_sampled_loop_converges_to_continuous() {
+    // closure at 3 min, command step at 4.5 min
+    converges_at_first_order(&shortened(CASE1R, 5.5));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Experiment behind docs/sampled-data.md ("hold or integration?"); not a check, run with
+// `cargo test --release -p dzctl-sim --test sampled_vs_continuous -- --ignored --nocapture`.
+// ---------------------------------------------------------------------------------------------
+
+fn rk4(plant: &dyn Plant, t: f64, x: &mut [f64], u: f64, h: f64) {
+    let n = x.len();
+    let mut k1 = [0.0; 4];
+    let mut k2 = [0.0; 4];
+    let mut k3 = [0.0; 4];
+    let mut k4 = [0.0; 4];
+    let mut tmp = [0.0; 4];
+    plant.derivative(t, x, u, &mut k1[..n]);
+    for i in 0..n {
+        tmp[i] = x[i] + 0.5 * h * k1[i];
+    }
+    plant.derivative(t + 0.5 * h, &tmp[..n], u, &mut k2[..n]);
+    for i in 0..n {
+        tmp[i] = x[i] + 0.5 * h * k2[i];
+    }
+    plant.derivative(t + 0.5 * h, &tmp[..n], u, &mut k3[..n]);
+    for i in 0..n {
+        tmp[i] = x[i] + h * k3[i];
+    }
+    plant.derivative(t + h, &tmp[..n], u, &mut k4[..n]);
+    for i in 0..n {
+        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    }
+}
+
+/// The sampled loop with the controller's integration refined: zero-order hold at `ts`, x1
+/// measured at the samples only, but the controller advances each sample interval in `m`
+/// sub-steps (x1 and the known terms interpolated linearly between the two samples: the
+/// information one `Controller::step` has). The first closed sample starts bumplessly (reference
+/// at rest at x̂1, T_1f = T_1). `m = 1` is one step per sample, as `run_sampled`, except at the
+/// closure.
+fn run_substepped(sc: &Scenario, ts: f64, m: usize, sink: &mut dyn Sink) {
+    let plant = sc.plant.as_plant();
+    let p = sc.params;
+    let n = plant.dim();
+    let t_close = sc.t_close();
+    let mut hold = Controller::new(
+        p,
+        sc.init,
+        Mode::Manual {
+            u: sc.file.open_loop.u,
+        },
+        Options::default(),
+    )
+    .unwrap();
+    let mut ctrl: Option<Controller> = None;
+    let mut x = plant.initial_state();
+    let samples = (sc.file.simulation.horizon / ts + 1e-9).floor() as usize;
+    let sub = ((ts / sc.file.simulation.plant_max_step).ceil() as usize).max(1);
+    let hp = ts / sub as f64;
+    let h = ts / m as f64;
+    let mut prev_x1 = x[0];
+    let mut prev_r = sc.file.command.eval(0.0);
+    let mut u_prev = sc.file.open_loop.u;
+    for k in 0..=samples {
+        let t = k as f64 * ts;
+        let r = sc.file.command.eval(t);
+        let known = plant.known(t, x[0]);
+        let closed = t >= t_close - 1e-12;
+        let out = if !closed {
+            hold.step(x[0], r, known, if k == 0 { 0.0 } else { ts })
+        } else if ctrl.is_none() {
+            // open-loop step first (observer over the last interval), then a bumpless start
+            let _ = hold.step(x[0], r, known, if k == 0 { 0.0 } else { ts });
+            let mut st = *hold.state();
+            st.start_bumpless(&p, x[0], &known);
+            let init = InitialState {
+                x1_hat: st.observer.x1_hat,
+                x2_hat: st.observer.x2_hat,
+                theta_hat: st.observer.theta_hat,
+                t1f: st.t1f,
+                z1: st.reference.z1,
+                y_d: st.reference.y_d,
+            };
+            let mut c = Controller::new(
+                p,
+                init,
+                Mode::Auto,
+                Options {
+                    manual_filters: FilterPolicy::Run,
+                    ..Options::default()
+                },
+            )
+            .unwrap();
+            let o = c.step(x[0], r, known, 0.0);
+            ctrl = Some(c);
+            o
+        } else {
+            let c = ctrl.as_mut().unwrap();
+            c.set_mode(Mode::Manual { u: u_prev }).unwrap();
+            for j in 1..m {
+                let s = j as f64 / m as f64;
+                let xi = prev_x1 + s * (x[0] - prev_x1);
+                let ti = t - ts + s * ts;
+                let _ = c.step(xi, prev_r, plant.known(ti, xi), h);
+            }
+            c.set_mode(Mode::Auto).unwrap();
+            c.step(x[0], r, known, h)
+        };
+        let u = out.u();
+        let mut sig = out.signals;
+        sig.x1 = x[0];
+        let (d1, d2) = true_deltas(plant, t, &x[..n], u, p.a_2, p.b_m);
+        sink.record(&Row {
+            t,
+            x: &x[..n],
+            sig: &sig,
+            r,
+            delta1: d1,
+            delta2: d2,
+            neg_f1a: -plant.known(t, x[0]).f_1a,
+            extras: &[],
+            closed: ctrl.is_some(),
+        });
+        prev_x1 = x[0];
+        prev_r = r;
+        u_prev = u;
+        if k < samples {
+            for j in 0..sub {
+                rk4(plant, t + j as f64 * hp, &mut x[..n], u, hp);
+            }
+        }
+    }
+}
+
+fn metrics_of(sc: &Scenario, f: impl FnOnce(&mut MetricsAccumulator)) -> Metrics {
+    let mut acc = MetricsAccumulator::new(metrics_config(sc));
+    f(&mut acc);
+    acc.finish()
+}
+
+/// max |e1| after settling and max |x̄1|, over ε: `run_sampled` and the sub-stepped loop.
+#[test]
+#[ignore = "experiment for docs/sampled-data.md; prints a table"]
+fn experiment_hold_or_integration() {
+    println!("| scenario | TS | run_sampled | m = 1 | m = 4 | m = 16 | m = 64 |");
+    println!("|---|---|---|---|---|---|---|");
+    for text in [CASE1, CASE1R, CASE2] {
+        let base = Scenario::from_toml_str(text).unwrap();
+        let eps = base.params.eps;
+        let cell = |m: &Metrics| {
+            format!(
+                "{:.2} / {:.2}",
+                m.max_abs_e1_settled / eps,
+                m.max_abs_x1_bar / eps
+            )
+        };
+        for ts in [0.01, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.5] {
+            let mut file = base.file.clone();
+            file.simulation.sample_time = Some(ts);
+            file.simulation.output_dt = ts;
+            let sc = Scenario::from_file(file).unwrap();
+            let mut line = format!("| {} | {ts} | ", sc.file.name);
+            let m = metrics_of(&sc, |acc| {
+                run_sampled(&sc, ts, acc).unwrap();
+            });
+            line += &cell(&m);
+            for sub in [1usize, 4, 16, 64] {
+                let m = metrics_of(&sc, |acc| run_substepped(&sc, ts, sub, acc));
+                line += &format!(" | {}", cell(&m));
+            }
+            println!("{line} |");
+        }
+    }
+}
