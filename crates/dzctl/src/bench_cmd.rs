@@ -1,6 +1,20 @@
 //! `dzctl bench`: in-process timing of whole scenario runs.
+//!
+//! Each scenario is loaded once, run `--warmup` times untimed, then `--repeats` times, each run
+//! timed on its own with a monotonic clock and the output sent to [`Discard`]: the number is the
+//! simulation alone (integration, controller, the row signals the run computes), without
+//! recording, files or plots. The integrator work (steps, right-hand-side evaluations) is that of
+//! one run; every run of a scenario does the same work. `--no-rows` moves the output grid to
+//! `{0, horizon}`, which leaves the integration alone (the solver's steps do not depend on the
+//! output times: rows are interpolated).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use dzctl_sim::record::Discard;
+use dzctl_sim::run::{run as run_scenario, RunSummary};
+use dzctl_sim::scenario::Scenario;
+use serde_json::json;
 
 use crate::error::CliError;
 
@@ -8,10 +22,182 @@ use crate::error::CliError;
 #[derive(clap::Args, Debug)]
 pub struct BenchArgs {
     /// Scenario files.
+    #[arg(required = true)]
     pub scenarios: Vec<PathBuf>,
+    /// Timed runs per scenario.
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..))]
+    pub repeats: u32,
+    /// Untimed runs per scenario before the timed ones.
+    #[arg(long, default_value_t = 1)]
+    pub warmup: u32,
+    /// Print one JSON document instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Compute rows only at t = 0 and at the horizon (`simulation.output_dt` set to the
+    /// horizon): the integration alone, without the row signals of every output time.
+    #[arg(long)]
+    pub no_rows: bool,
 }
 
-/// Times scenario runs.
-pub fn run(_a: BenchArgs) -> Result<(), CliError> {
-    Err(CliError::Input("bench: not available yet".into()))
+/// The timings of one scenario.
+struct Timing {
+    file: PathBuf,
+    name: String,
+    /// Wall time of each timed run (s), sorted.
+    times: Vec<f64>,
+    summary: RunSummary,
+    sc: Scenario,
+}
+
+impl Timing {
+    fn median(&self) -> f64 {
+        median(&self.times)
+    }
+    fn min(&self) -> f64 {
+        self.times[0]
+    }
+    fn max(&self) -> f64 {
+        self.times[self.times.len() - 1]
+    }
+}
+
+/// Median of sorted, non-empty values (mean of the middle two for an even count).
+fn median(sorted: &[f64]) -> f64 {
+    let n = sorted.len();
+    if n % 2 == 1 {
+        sorted[n / 2]
+    } else {
+        0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
+    }
+}
+
+fn time_one(path: &Path, warmup: u32, repeats: u32, no_rows: bool) -> Result<Timing, CliError> {
+    let mut sc = crate::load(path)?;
+    if no_rows {
+        let mut file = sc.file.clone();
+        file.simulation.output_dt = file.simulation.horizon;
+        sc = Scenario::from_file(file).map_err(|mut e| {
+            e.file = Some(path.display().to_string());
+            CliError::Input(e.to_string())
+        })?;
+    }
+    let fail = |e: dzctl_sim::run::RunError| CliError::Run(format!("{}: {e}", sc.file.name));
+    let mut summary = None;
+    for _ in 0..warmup {
+        summary = Some(run_scenario(&sc, &mut Discard).map_err(fail)?);
+    }
+    let mut times = Vec::with_capacity(repeats as usize);
+    for _ in 0..repeats {
+        let t0 = Instant::now();
+        let s = run_scenario(&sc, &mut Discard).map_err(fail)?;
+        times.push(t0.elapsed().as_secs_f64());
+        std::hint::black_box(&s);
+        summary = Some(s);
+    }
+    times.sort_by(f64::total_cmp);
+    Ok(Timing {
+        file: path.to_path_buf(),
+        name: sc.file.name.clone(),
+        times,
+        summary: summary.expect("repeats >= 1"),
+        sc,
+    })
+}
+
+/// A duration in the unit that suits it.
+fn fmt_time(s: f64) -> String {
+    if s < 1e-3 {
+        format!("{:.1} µs", s * 1e6)
+    } else if s < 1.0 {
+        format!("{:.3} ms", s * 1e3)
+    } else {
+        format!("{s:.3} s")
+    }
+}
+
+/// Times scenario runs and prints the results.
+///
+/// # Errors
+/// [`CliError::Input`] for a scenario that cannot be loaded, [`CliError::Run`] for a run that
+/// fails.
+pub fn run(a: BenchArgs) -> Result<(), CliError> {
+    let mut results = Vec::with_capacity(a.scenarios.len());
+    for path in &a.scenarios {
+        results.push(time_one(path, a.warmup, a.repeats, a.no_rows)?);
+    }
+    if a.json {
+        let items: Vec<_> = results
+            .iter()
+            .map(|r| {
+                let s = &r.summary;
+                let sim = &r.sc.file.simulation;
+                json!({
+                    "file": r.file.display().to_string(),
+                    "name": r.name,
+                    "repeats": r.times.len(),
+                    "warmup": a.warmup,
+                    "median_s": r.median(),
+                    "min_s": r.min(),
+                    "max_s": r.max(),
+                    "times_s": r.times,
+                    "steps": s.stats.steps,
+                    "rhs_evals": s.stats.rhs_evals,
+                    "jacobian_evals": s.stats.jacobian_evals,
+                    "linear_solver_setups": s.stats.linear_solver_setups,
+                    "error_test_failures": s.stats.error_test_failures,
+                    "segments": s.segments,
+                    "rows": s.rows,
+                    "horizon": sim.horizon,
+                    "output_dt": sim.output_dt,
+                    "rtol": sim.rtol,
+                    "atol": sim.atol,
+                    "sample_time": s.sample_time,
+                })
+            })
+            .collect();
+        let doc = json!({ "sink": "discard", "no_rows": a.no_rows, "results": items });
+        let text = serde_json::to_string_pretty(&doc).map_err(|e| CliError::Run(e.to_string()))?;
+        println!("{text}");
+        return Ok(());
+    }
+    println!(
+        "{:<24} {:>11} {:>11} {:>7} {:>9} {:>5} {:>9}",
+        "scenario", "median", "min", "steps", "rhs evals", "segs", "rows"
+    );
+    for r in &results {
+        let s = &r.summary;
+        println!(
+            "{:<24} {:>11} {:>11} {:>7} {:>9} {:>5} {:>9}",
+            r.name,
+            fmt_time(r.median()),
+            fmt_time(r.min()),
+            s.stats.steps,
+            s.stats.rhs_evals,
+            s.segments,
+            s.rows
+        );
+    }
+    println!(
+        "(wall time per run, {} timed runs after {} warm-up, output discarded{})",
+        a.repeats,
+        a.warmup,
+        if a.no_rows {
+            ", rows only at t = 0 and the horizon"
+        } else {
+            ""
+        }
+    );
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::median;
+
+    #[test]
+    fn median_of_odd_and_even_counts() {
+        assert_eq!(median(&[1.0, 2.0, 9.0]), 2.0);
+        assert_eq!(median(&[1.0, 2.0, 4.0, 9.0]), 3.0);
+        assert_eq!(median(&[5.0]), 5.0);
+    }
 }

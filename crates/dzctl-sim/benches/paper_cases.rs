@@ -1,0 +1,80 @@
+//! Criterion benchmarks of whole paper cases, at the accuracy `dzctl reproduce` uses (the shipped
+//! scenario files: BDF, rtol 1e-8, atol 1e-12, rows every 0.001 min), with three sinks:
+//!
+//! - `discard`: no output ([`Discard`]): the simulation alone;
+//! - `metrics`: the streaming [`MetricsAccumulator`] behind the claims report;
+//! - `trace`: a full in-memory [`Trace`] of every row (what recording costs);
+//! - `no_rows`: [`Discard`] with rows only at t = 0 and the horizon (`output_dt` = horizon): the
+//!   integration alone, without interpolating and evaluating the signals at 8,001/12,001 rows.
+//!
+//! Run with `cargo bench -p dzctl-sim --bench paper_cases`; results are in
+//! `docs/PERFORMANCE.md`.
+
+use std::hint::black_box;
+use std::path::Path;
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use dzctl_sim::claims::metrics_config;
+use dzctl_sim::metrics::MetricsAccumulator;
+use dzctl_sim::record::{Discard, Trace};
+use dzctl_sim::run::run;
+use dzctl_sim::scenario::Scenario;
+
+fn load(name: &str) -> Scenario {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios")
+        .join(name);
+    Scenario::load(&p).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn bench_cases(c: &mut Criterion) {
+    for (label, file) in [("case1", "paper-case1.toml"), ("case2", "paper-case2.toml")] {
+        let sc = load(file);
+        let s = run(&sc, &mut Discard).expect("run");
+        eprintln!(
+            "{label}: {} steps, {} rhs evals, {} Jacobians, {} segments, {} rows per run",
+            s.stats.steps, s.stats.rhs_evals, s.stats.jacobian_evals, s.segments, s.rows
+        );
+        let mut g = c.benchmark_group(label);
+        g.bench_function("discard", |b| {
+            b.iter(|| black_box(run(black_box(&sc), &mut Discard).expect("run")));
+        });
+        g.bench_function("metrics", |b| {
+            b.iter(|| {
+                let mut acc = MetricsAccumulator::new(metrics_config(&sc));
+                run(black_box(&sc), &mut acc).expect("run");
+                black_box(acc.finish())
+            });
+        });
+        g.bench_function("trace", |b| {
+            b.iter(|| {
+                let mut tr = Trace::new(sc.plant.as_plant().extra_names(), 1);
+                run(black_box(&sc), &mut tr).expect("run");
+                black_box(tr.len())
+            });
+        });
+        // The same run with rows only at t = 0 and the horizon: the integration alone.
+        let mut file = sc.file.clone();
+        file.simulation.output_dt = file.simulation.horizon;
+        let bare = Scenario::from_file(file).expect("valid");
+        g.bench_function("no_rows", |b| {
+            b.iter(|| black_box(run(black_box(&bare), &mut Discard).expect("run")));
+        });
+        g.finish();
+    }
+}
+
+fn config() -> Criterion {
+    Criterion::default()
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(4))
+        .sample_size(20)
+}
+
+criterion_group! {
+    name = benches;
+    config = config();
+    targets = bench_cases
+}
+criterion_main!(benches);
