@@ -172,7 +172,21 @@ impl LoopState {
     ///
     /// The returned derivative has the same layout as the state. Nothing is allocated.
     #[must_use]
+    #[inline]
     pub fn evaluate(&self, p: &Params, inp: &Inputs, drive: Drive) -> (LoopState, Signals) {
+        self.evaluate_inline(p, inp, drive)
+    }
+
+    /// The time derivative alone, as [`LoopState::evaluate`] gives it (same formulas; the
+    /// signals that only feed the output are not formed).
+    #[must_use]
+    #[inline]
+    pub fn derivative(&self, p: &Params, inp: &Inputs, drive: Drive) -> LoopState {
+        self.evaluate_inline(p, inp, drive).0
+    }
+
+    #[inline(always)]
+    fn evaluate_inline(&self, p: &Params, inp: &Inputs, drive: Drive) -> (LoopState, Signals) {
         let k = &inp.known;
         let os = self.observer.signals(p, inp.x1, k);
         let yd_dot = self.reference.yd_dot(p.a_m);

@@ -36,9 +36,15 @@ impl ReferenceModel {
     /// With `w = z1 − r`, `v = y_d − r`: `w(t) = w0 e^{−a t}`,
     /// `v(t) = (v0 + a t w0) e^{−a t}` (the double pole of `(a/(p+a))²`).
     pub fn advance_exact(&mut self, a_m: f64, r: f64, dt: f64) {
+        self.advance_exact_with(a_m, r, dt, libm::exp(-a_m * dt));
+    }
+
+    /// [`ReferenceModel::advance_exact`] with `decay = e^{−a_m dt}` given (cached by the caller).
+    #[inline]
+    pub fn advance_exact_with(&mut self, a_m: f64, r: f64, dt: f64, decay: f64) {
         let w0 = self.z1 - r;
         let v0 = self.y_d - r;
-        let e = libm::exp(-a_m * dt);
+        let e = decay;
         self.z1 = r + w0 * e;
         self.y_d = r + (v0 + a_m * dt * w0) * e;
     }

@@ -202,8 +202,14 @@ pub struct Controller {
     u_applied: f64,
     gap: Gap,
     consecutive_faults: u32,
-    cache: Option<(f64, EtdCoeffs, EtdCoeffs)>,
-    last: Signals,
+    /// `(h, a_2 coefficients, 1/τ_T1 coefficients, e^{−a_m h})` for the last step size.
+    cache: Option<(f64, EtdCoeffs, EtdCoeffs, f64)>,
+    /// `(λ used, h, coefficients)` of the x̂1 equation: reused while the current rate bound lies
+    /// in `[λ/1.25, λ]` (any λ at or above the bound keeps the step stable).
+    x1_cache: Option<(f64, f64, EtdCoeffs)>,
+    /// Derivative of the five integrated states at the committed state, from the last output's
+    /// evaluation (same inputs, same applied u): the first stage of the next step.
+    d0: Option<[f64; 5]>,
 }
 
 impl Controller {
@@ -245,20 +251,6 @@ impl Controller {
             });
         }
         let state = LoopState::from_initial(&init);
-        let rest = Inputs {
-            x1: init.x1_hat,
-            r: init.y_d,
-            known: KnownTerms {
-                f_1a: -p.f1a_floor,
-                f_1b: 0.0,
-                f_2c: 0.0,
-            },
-        };
-        let drive = Drive::Manual {
-            u: u0,
-            filters: opts.manual_filters,
-        };
-        let (_, last) = state.evaluate(&p, &rest, drive);
         Ok(Self {
             p,
             opts,
@@ -272,7 +264,8 @@ impl Controller {
             gap: Gap::EMPTY,
             consecutive_faults: 0,
             cache: None,
-            last,
+            x1_cache: None,
+            d0: None,
         })
     }
 
@@ -376,18 +369,17 @@ impl Controller {
             },
         };
         let inputs = Inputs { x1, r, known };
-        let (_, sig) = next.evaluate(&self.p, &inputs, drive);
+        let (deriv, sig) = next.evaluate(&self.p, &inputs, drive);
         self.state = next;
         self.prev = Some(cur);
         self.gap = Gap::EMPTY;
         if matches!(self.mode, Mode::Auto) && !sig.u_nc.is_finite() {
-            self.last = sig;
             return self.fault(Fault::Control(sig.u_nc), 0.0);
         }
         self.consecutive_faults = 0;
         self.u_applied = sig.u;
         self.interval_mode = self.mode;
-        self.last = sig;
+        self.d0 = Some(five(&deriv));
         Output {
             signals: sig,
             mode: self.mode,
@@ -399,6 +391,7 @@ impl Controller {
 
     fn fault(&mut self, fault: Fault, dt: f64) -> Output {
         self.gap.push(dt, self.u_applied);
+        self.d0 = None;
         self.consecutive_faults = self.consecutive_faults.saturating_add(1);
         let fallback_active = matches!(self.mode, Mode::Auto)
             && self.consecutive_faults > self.opts.fault_hold_samples;
@@ -409,8 +402,7 @@ impl Controller {
         };
         self.u_applied = u;
         self.interval_mode = self.mode;
-        let mut signals = self.last;
-        signals.u = u;
+        let signals = self.fault_signals(u);
         Output {
             signals,
             mode: self.mode,
@@ -418,6 +410,34 @@ impl Controller {
             consecutive_faults: self.consecutive_faults,
             fallback_active,
         }
+    }
+
+    /// The signals reported with a faulty sample: the law at the current state and the last valid
+    /// inputs (before any, the initial state at rest), with the held input applied.
+    fn fault_signals(&self, u: f64) -> Signals {
+        let inputs = match self.prev {
+            Some(s) => Inputs {
+                x1: s.x1,
+                r: s.r,
+                known: s.known,
+            },
+            None => Inputs {
+                x1: self.state.observer.x1_hat,
+                r: self.state.reference.y_d,
+                known: KnownTerms {
+                    f_1a: -self.p.f1a_floor,
+                    f_1b: 0.0,
+                    f_2c: 0.0,
+                },
+            },
+        };
+        let drive = Drive::Manual {
+            u,
+            filters: self.opts.manual_filters,
+        };
+        let (_, mut sig) = self.state.evaluate(&self.p, &inputs, drive);
+        sig.u = u;
+        sig
     }
 
     /// Advances `st` over `h` in equal sub-steps of at most [`Options::max_substep`] (at most
@@ -471,17 +491,26 @@ impl Controller {
             FilterPolicy::Hold
         };
         let drive = Drive::Manual { u, filters };
-        let (c_x2, c_t1f) = match self.cache {
-            Some((hc, a, b)) if hc == h => (a, b),
+        let (c_x2, c_t1f, ref_decay) = match self.cache {
+            Some((hc, a, b, e)) if hc == h => (a, b, e),
             _ => {
                 let a = EtdCoeffs::new(p.a_2, h);
                 let b = EtdCoeffs::new(1.0 / p.tau_t1, h);
-                self.cache = Some((h, a, b));
-                (a, b)
+                let e = libm::exp(-p.a_m * h);
+                self.cache = Some((h, a, b, e));
+                (a, b, e)
             }
         };
-        let lam_x1 = st.observer.x1_rate_bound(&p, &prev.known);
-        let c_x1 = EtdCoeffs::new(lam_x1, h);
+        let bound = st.observer.x1_rate_bound(&p, &prev.known);
+        let (lam_x1, c_x1) = match self.x1_cache {
+            Some((lam, hc, c)) if hc == h && bound <= lam && bound * 1.25 >= lam => (lam, c),
+            _ => {
+                let lam = 1.1 * bound;
+                let c = EtdCoeffs::new(lam, h);
+                self.x1_cache = Some((lam, h, c));
+                (lam, c)
+            }
+        };
         let c_th = EtdCoeffs {
             decay: 1.0,
             h_phi1: h,
@@ -492,7 +521,7 @@ impl Controller {
 
         let ref_end = if filters_run {
             let mut r = st.reference;
-            r.advance_exact(p.a_m, prev.r, h);
+            r.advance_exact_with(p.a_m, prev.r, h, ref_decay);
             r
         } else {
             st.reference
@@ -508,7 +537,16 @@ impl Controller {
             known: cur.known,
         };
         let y0 = five(st);
-        let n0 = remainder(&p, st, &in0, drive, &lambda);
+        let n0 = match self.d0.take() {
+            Some(f) => {
+                let mut n = [0.0; 5];
+                for i in 0..5 {
+                    n[i] = f[i] + lambda[i] * y0[i];
+                }
+                n
+            }
+            None => remainder(&p, st, &in0, drive, &lambda),
+        };
         let mut stage = *st;
         let mut a = [0.0; 5];
         for i in 0..5 {
@@ -544,8 +582,7 @@ fn set_five(s: &mut LoopState, y: &[f64; 5], reference: ReferenceModel) {
 
 /// `N(y) = f(y) + λ y` for the five integrated states.
 fn remainder(p: &Params, s: &LoopState, inp: &Inputs, drive: Drive, lambda: &[f64; 5]) -> [f64; 5] {
-    let (d, _) = s.evaluate(p, inp, drive);
-    let f = five(&d);
+    let f = five(&s.derivative(p, inp, drive));
     let y = five(s);
     let mut n = [0.0; 5];
     for i in 0..5 {

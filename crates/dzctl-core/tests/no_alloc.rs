@@ -6,8 +6,7 @@
 //! atomics, so allocations from any thread are seen (the workspace forbids `unsafe`, so the
 //! `GlobalAlloc` impl comes from that crate). Only the region around the measured closure is
 //! counted: inputs are prepared before it, and nothing inside it formats, prints or collects.
-//! This file holds a single test, so no other test body runs concurrently, and the harness's
-//! main thread only waits for the result while the region is open.
+//! The file runs without the test harness, so no other thread allocates while the region is open.
 
 use std::alloc::System;
 use std::hint::black_box;
@@ -108,7 +107,13 @@ fn samples(n: usize) -> Vec<Sample> {
         .collect()
 }
 
-#[test]
+/// Runs without the test harness (`harness = false`): no other thread exists while the region
+/// is open, so every counted allocation is the control path's.
+fn main() {
+    step_and_evaluate_allocate_nothing();
+    println!("no_alloc: 1 passed, 0 failed");
+}
+
 fn step_and_evaluate_allocate_nothing() {
     // The counter is live: an allocation inside a region is seen.
     let ((allocs, _, _), v) = count(|| black_box(vec![1.0f64; 16]));

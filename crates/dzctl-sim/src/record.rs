@@ -31,6 +31,10 @@ pub struct Row<'a> {
 pub trait Sink {
     /// One row.
     fn record(&mut self, row: &Row<'_>);
+    /// False when the sink ignores rows: a run then computes none (benchmarks of the solve).
+    fn wants_rows(&self) -> bool {
+        true
+    }
 }
 
 impl<A: Sink, B: Sink> Sink for (A, B) {
@@ -38,11 +42,17 @@ impl<A: Sink, B: Sink> Sink for (A, B) {
         self.0.record(row);
         self.1.record(row);
     }
+    fn wants_rows(&self) -> bool {
+        self.0.wants_rows() || self.1.wants_rows()
+    }
 }
 
 impl<S: Sink + ?Sized> Sink for &mut S {
     fn record(&mut self, row: &Row<'_>) {
         (**self).record(row);
+    }
+    fn wants_rows(&self) -> bool {
+        (**self).wants_rows()
     }
 }
 
@@ -52,6 +62,9 @@ pub struct Discard;
 
 impl Sink for Discard {
     fn record(&mut self, _row: &Row<'_>) {}
+    fn wants_rows(&self) -> bool {
+        false
+    }
 }
 
 /// The fixed leading columns of every time series, in order.

@@ -128,15 +128,45 @@ fn segment_bounds(sc: &Scenario) -> Vec<f64> {
     b
 }
 
-/// Output times `k·output_dt` up to the horizon, and the horizon itself.
-fn output_grid(horizon: f64, dt: f64) -> Vec<f64> {
-    let n = (horizon / dt + 1e-9).floor() as usize;
-    let mut g: Vec<f64> = (0..=n).map(|k| (k as f64 * dt).min(horizon)).collect();
-    if horizon - g[n] > 1e-9 * dt {
-        g.push(horizon);
-    }
-    g
+/// The output grid `k·output_dt` (k = 0, 1, …) up to the horizon, then the horizon itself,
+/// generated on demand so that memory does not grow with the horizon.
+#[derive(Clone, Copy, Debug)]
+struct OutputGrid {
+    dt: f64,
+    horizon: f64,
+    /// Index of the last grid point `k·dt ≤ horizon`.
+    n: usize,
+    /// The horizon is not on the grid and is appended as point `n + 1`.
+    extra: bool,
 }
+
+impl OutputGrid {
+    fn new(horizon: f64, dt: f64) -> Self {
+        let n = (horizon / dt + 1e-9).floor() as usize;
+        let extra = horizon - (n as f64 * dt).min(horizon) > 1e-9 * dt;
+        Self {
+            dt,
+            horizon,
+            n,
+            extra,
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.n + 1 + usize::from(self.extra)
+    }
+
+    fn at(&self, k: usize) -> f64 {
+        if k > self.n {
+            self.horizon
+        } else {
+            (k as f64 * self.dt).min(self.horizon)
+        }
+    }
+}
+
+/// Output rows per call of the integrator: a segment with more rows is integrated in chunks.
+const OUTPUT_CHUNK: usize = 65_536;
 
 /// Sends one row: the plant's true δ1, δ2 and extras are computed here.
 fn emit(sink: &mut dyn Sink, sc: &Scenario, t: f64, x: &[f64], sig: &Signals, closed: bool) {
@@ -187,7 +217,9 @@ pub fn run_continuous(sc: &Scenario, sink: &mut dyn Sink) -> Result<RunSummary, 
     let sim = &sc.file.simulation;
     let opts = SolverOptions::new(sim.method.into(), sc.tol);
     let bounds = segment_bounds(sc);
-    let grid = output_grid(sim.horizon, sim.output_dt);
+    let grid = OutputGrid::new(sim.horizon, sim.output_dt);
+    let wants_rows = sink.wants_rows();
+    let mut times = Vec::with_capacity(grid.len().min(OUTPUT_CHUNK));
     let mut summary = RunSummary {
         t_close,
         ..RunSummary::default()
@@ -219,18 +251,39 @@ pub fn run_continuous(sc: &Scenario, sink: &mut dyn Sink) -> Result<RunSummary, 
             drive,
             n,
         };
-        let start = gi;
-        while gi < grid.len() && grid[gi] <= b {
-            gi += 1;
-        }
-        let times = &grid[start..gi];
         let mut rows = 0usize;
-        let stats = integrate_segment(&ode, &opts, a, b, &mut y, times, |t, yy| {
-            let (_, sig) = ode.signals(t, yy);
-            emit(sink, sc, t, &yy[..n], &sig, closed);
-            rows += 1;
-        })
-        .map_err(|source| RunError::Integrate { t0: a, source })?;
+        let mut stats = SegmentStats::default();
+        let mut t0 = a;
+        loop {
+            // the next chunk of output times in (t0, b] (from t = 0 on in the first segment)
+            times.clear();
+            while wants_rows && gi < grid.len() && grid.at(gi) <= b && times.len() < OUTPUT_CHUNK {
+                times.push(grid.at(gi));
+                gi += 1;
+            }
+            let more = wants_rows && gi < grid.len() && grid.at(gi) <= b;
+            let t1 = if more { times[times.len() - 1] } else { b };
+            if t1 > t0 {
+                let s = integrate_segment(&ode, &opts, t0, t1, &mut y, &times, |t, yy| {
+                    let (_, sig) = ode.signals(t, yy);
+                    emit(sink, sc, t, &yy[..n], &sig, closed);
+                    rows += 1;
+                })
+                .map_err(|source| RunError::Integrate { t0, source })?;
+                add_stats(&mut stats, &s);
+            } else {
+                // a row exactly at t0 (t = 0 of the first segment)
+                for &t in &times {
+                    let (_, sig) = ode.signals(t, &y);
+                    emit(sink, sc, t, &y[..n], &sig, closed);
+                    rows += 1;
+                }
+            }
+            t0 = t1;
+            if !more {
+                break;
+            }
+        }
         summary.rows += rows;
         summary.segments += 1;
         add_stats(&mut summary.stats, &stats);
