@@ -8,12 +8,13 @@
 //! counted: inputs are prepared before it, and nothing inside it formats, prints or collects.
 //! The file runs without the test harness, so no other thread allocates while the region is open.
 
+mod common;
+
 use std::alloc::System;
 use std::hint::black_box;
 
 use dzctl_core::{
     Controller, Drive, FilterPolicy, InitialState, Inputs, KnownTerms, LoopState, Mode, Options,
-    Params,
 };
 use stats_alloc::{Region, StatsAlloc, INSTRUMENTED_SYSTEM};
 
@@ -26,36 +27,6 @@ fn count<R>(f: impl FnOnce() -> R) -> ((usize, usize, usize), R) {
     let r = f();
     let s = region.change();
     ((s.allocations, s.reallocations, s.deallocations), r)
-}
-
-fn params() -> Params {
-    Params {
-        eps: 0.003,
-        k_o: 0.2,
-        a_2: 10.0,
-        gamma_a: 1.0,
-        gamma_b: 1.0,
-        k_c1: 0.00005,
-        k_c2: 0.4,
-        tau_t1: 0.001,
-        k_f: 0.0031,
-        a_m: 2.0,
-        b_m: 10.0,
-        u_min: 0.0,
-        u_max: 0.2,
-        f1a_floor: 1e-6,
-    }
-}
-
-fn init() -> InitialState {
-    InitialState {
-        x1_hat: 0.0,
-        x2_hat: 0.0,
-        theta_hat: [0.0; 2],
-        t1f: 0.0,
-        z1: 0.0,
-        y_d: 0.0,
-    }
 }
 
 fn known(x1: f64) -> KnownTerms {
@@ -121,13 +92,19 @@ fn step_and_evaluate_allocate_nothing() {
     drop(v);
 
     let input = samples(4000);
-    let p = params();
-    let mut auto = Controller::new(p, init(), Mode::Auto, Options::default()).expect("valid");
-    let mut manual =
-        Controller::new(p, init(), Mode::Manual { u: 0.01 }, Options::default()).expect("valid");
+    let p = common::case2();
+    let mut auto =
+        Controller::new(p, common::zero_init(), Mode::Auto, Options::default()).expect("valid");
+    let mut manual = Controller::new(
+        p,
+        common::zero_init(),
+        Mode::Manual { u: 0.01 },
+        Options::default(),
+    )
+    .expect("valid");
     let mut run_filters = Controller::new(
         p,
-        init(),
+        common::zero_init(),
         Mode::Manual { u: 0.01 },
         Options {
             manual_filters: FilterPolicy::Run,

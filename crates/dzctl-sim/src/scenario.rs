@@ -318,7 +318,7 @@ impl Default for ClaimsSpec {
     }
 }
 
-/// A rejected scenario: which field and why.
+/// A rejected input file (a scenario, or a sweep: see `sweep::SweepError`): which field and why.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ScenarioError {
     /// The file, when known.

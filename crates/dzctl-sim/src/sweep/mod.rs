@@ -46,31 +46,10 @@ pub use table::{
     merge, read_output, read_runs_csv, write_outputs, write_runs_csv, Manifest, OUTPUT_FILES,
 };
 
-/// A rejected sweep file, shard spec or shard folder: where and why, in one line.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SweepError {
-    /// The file or folder, when known.
-    pub file: Option<String>,
-    /// The field (`runs`, `vary #2 (plant.a_cbi)`, `--shard`), or empty for a syntax error.
-    pub field: String,
-    /// What is wrong, with the value.
-    pub message: String,
-}
-
-impl fmt::Display for SweepError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if let Some(file) = &self.file {
-            write!(f, "{file}: ")?;
-        }
-        if self.field.is_empty() {
-            write!(f, "{}", self.message)
-        } else {
-            write!(f, "{}: {}", self.field, self.message)
-        }
-    }
-}
-
-impl std::error::Error for SweepError {}
+/// A rejected sweep file, shard spec or shard folder: where and why, in one line. The same type
+/// as a rejected scenario; its `field` is a sweep field (`runs`, `vary #2 (plant.a_cbi)`,
+/// `--shard`), or empty for a syntax error.
+pub type SweepError = crate::scenario::ScenarioError;
 
 /// Slice `k` of `n` (1-based `k`): the run indices i with `i % n == k − 1`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
