@@ -8,13 +8,15 @@
 //! continuous row still belongs to the open-loop segment, while the sampled controller has
 //! already switched, so u differs there by the jump of the closure, not by the hold).
 
-use dzctl_core::{Controller, FilterPolicy, InitialState, Mode, Options};
+use std::time::Instant;
+
+use dzctl_core::{Controller, FilterPolicy, Mode, Options};
 use dzctl_sim::claims::metrics_config;
 use dzctl_sim::metrics::{Metrics, MetricsAccumulator};
 use dzctl_sim::plant::{true_deltas, Plant};
 use dzctl_sim::record::{Row, Sink, Trace};
 use dzctl_sim::run::{run_continuous, run_sampled};
-use dzctl_sim::scenario::Scenario;
+use dzctl_sim::scenario::{Scenario, StartPolicy};
 
 const CASE1: &str = include_str!("../../../scenarios/paper-case1.toml");
 const CASE1R: &str = include_str!("../../../scenarios/paper-case1-reachable.toml");
@@ -159,80 +161,64 @@ fn rk4(plant: &dyn Plant, t: f64, x: &mut [f64], u: f64, h: f64) {
     }
 }
 
-/// The sampled loop with the controller's integration refined: zero-order hold at `ts`, x1
-/// measured at the samples only, but the controller advances each sample interval in `m`
-/// sub-steps (x1 and the known terms interpolated linearly between the two samples: the
-/// information one `Controller::step` has). The first closed sample starts bumplessly (reference
-/// at rest at x̂1, T_1f = T_1). `m = 1` is one step per sample, as `run_sampled`, except at the
-/// closure.
-fn run_substepped(sc: &Scenario, ts: f64, m: usize, sink: &mut dyn Sink) {
+/// The controller's options as `run_sampled` sets them (filter policy from the scenario's start
+/// policy), with the integration of one sample given by `substep`:
+/// `None` the defaults (equal sub-steps of at most 10·τ_T1, at most 64 of them), `Some(m)`
+/// exactly `m` equal sub-steps per sample (`m = 1`: one exponential step per sample, the
+/// controller before sub-steps were introduced).
+fn options(sc: &Scenario, substep: Option<u32>) -> Options {
+    let base = Options {
+        manual_filters: match sc.file.controller.start {
+            StartPolicy::Bumpless => FilterPolicy::Hold,
+            StartPolicy::FromT0 => FilterPolicy::Run,
+        },
+        ..Options::default()
+    };
+    match substep {
+        None => base,
+        // a sub-step bound far below any sample: the count is always capped at `m`
+        Some(m) => Options {
+            max_substep: Some(1e-12),
+            max_substeps: m,
+            ..base
+        },
+    }
+}
+
+/// `run_sampled` with the controller's options given: zero-order hold at `ts`, x1 measured at
+/// the samples only, the plant by RK4 with steps of at most `plant_max_step`, a row at every
+/// sample. Only the controller's integration inside a sample differs between option sets.
+/// Returns the wall time spent in `Controller::step` and the number of samples.
+fn run_with(sc: &Scenario, ts: f64, opts: Options, sink: &mut dyn Sink) -> (f64, usize) {
+    assert!(sc.file.sensor.noise_std == 0.0, "the replica adds no noise");
     let plant = sc.plant.as_plant();
     let p = sc.params;
     let n = plant.dim();
     let t_close = sc.t_close();
-    let mut hold = Controller::new(
-        p,
-        sc.init,
+    let mode = if t_close > 0.0 {
         Mode::Manual {
             u: sc.file.open_loop.u,
-        },
-        Options::default(),
-    )
-    .unwrap();
-    let mut ctrl: Option<Controller> = None;
+        }
+    } else {
+        Mode::Auto
+    };
+    let mut ctrl = Controller::new(p, sc.init, mode, opts).unwrap();
     let mut x = plant.initial_state();
     let samples = (sc.file.simulation.horizon / ts + 1e-9).floor() as usize;
     let sub = ((ts / sc.file.simulation.plant_max_step).ceil() as usize).max(1);
     let hp = ts / sub as f64;
-    let h = ts / m as f64;
-    let mut prev_x1 = x[0];
-    let mut prev_r = sc.file.command.eval(0.0);
-    let mut u_prev = sc.file.open_loop.u;
+    let mut busy = 0.0;
     for k in 0..=samples {
         let t = k as f64 * ts;
+        if t >= t_close - 1e-12 && matches!(ctrl.mode(), Mode::Manual { .. }) {
+            ctrl.set_mode(Mode::Auto).unwrap();
+        }
         let r = sc.file.command.eval(t);
         let known = plant.known(t, x[0]);
-        let closed = t >= t_close - 1e-12;
-        let out = if !closed {
-            hold.step(x[0], r, known, if k == 0 { 0.0 } else { ts })
-        } else if ctrl.is_none() {
-            // open-loop step first (observer over the last interval), then a bumpless start
-            let _ = hold.step(x[0], r, known, if k == 0 { 0.0 } else { ts });
-            let mut st = *hold.state();
-            st.start_bumpless(&p, x[0], &known);
-            let init = InitialState {
-                x1_hat: st.observer.x1_hat,
-                x2_hat: st.observer.x2_hat,
-                theta_hat: st.observer.theta_hat,
-                t1f: st.t1f,
-                z1: st.reference.z1,
-                y_d: st.reference.y_d,
-            };
-            let mut c = Controller::new(
-                p,
-                init,
-                Mode::Auto,
-                Options {
-                    manual_filters: FilterPolicy::Run,
-                    ..Options::default()
-                },
-            )
-            .unwrap();
-            let o = c.step(x[0], r, known, 0.0);
-            ctrl = Some(c);
-            o
-        } else {
-            let c = ctrl.as_mut().unwrap();
-            c.set_mode(Mode::Manual { u: u_prev }).unwrap();
-            for j in 1..m {
-                let s = j as f64 / m as f64;
-                let xi = prev_x1 + s * (x[0] - prev_x1);
-                let ti = t - ts + s * ts;
-                let _ = c.step(xi, prev_r, plant.known(ti, xi), h);
-            }
-            c.set_mode(Mode::Auto).unwrap();
-            c.step(x[0], r, known, h)
-        };
+        let clock = Instant::now();
+        let out = ctrl.step(x[0], r, known, if k == 0 { 0.0 } else { ts });
+        busy += clock.elapsed().as_secs_f64();
+        assert!(out.fault.is_none(), "{} TS = {ts}: fault", sc.file.name);
         let u = out.u();
         let mut sig = out.signals;
         sig.x1 = x[0];
@@ -246,17 +232,15 @@ fn run_substepped(sc: &Scenario, ts: f64, m: usize, sink: &mut dyn Sink) {
             delta2: d2,
             neg_f1a: -plant.known(t, x[0]).f_1a,
             extras: &[],
-            closed: ctrl.is_some(),
+            closed: !matches!(out.mode, Mode::Manual { .. }),
         });
-        prev_x1 = x[0];
-        prev_r = r;
-        u_prev = u;
         if k < samples {
             for j in 0..sub {
                 rk4(plant, t + j as f64 * hp, &mut x[..n], u, hp);
             }
         }
     }
+    (busy, samples + 1)
 }
 
 fn metrics_of(sc: &Scenario, f: impl FnOnce(&mut MetricsAccumulator)) -> Metrics {
@@ -265,12 +249,27 @@ fn metrics_of(sc: &Scenario, f: impl FnOnce(&mut MetricsAccumulator)) -> Metrics
     acc.finish()
 }
 
-/// max |e1| after settling and max |x̄1|, over ε: `run_sampled` and the sub-stepped loop.
+/// Sub-steps per sample with the default options: `ceil(TS / (10·τ_T1))`, between 1 and 64.
+fn default_substeps(sc: &Scenario, ts: f64) -> u32 {
+    let o = Options::default();
+    let n = (ts / (10.0 * sc.params.tau_t1)).ceil();
+    (n.max(1.0) as u32).min(o.max_substeps)
+}
+
+/// max |e1| after settling and max |x̄1|, over ε, for `run_sampled` (default options: at most
+/// 64 sub-steps of at most 10·τ_T1) and for exactly m sub-steps per sample. m = 1 is one
+/// exponential step per sample (the controller before sub-steps); m = 256 exceeds the default
+/// cap of 64, which matters only for TS > 0.64 min. Also checks that the replica with the
+/// default options is `run_sampled`, and prints what the default sub-steps cost.
 #[test]
 #[ignore = "experiment for docs/sampled-data.md; prints a table"]
 fn experiment_hold_or_integration() {
-    println!("| scenario | TS | run_sampled | m = 1 | m = 4 | m = 16 | m = 64 |");
-    println!("|---|---|---|---|---|---|---|");
+    let ms: [u32; 5] = [1, 4, 16, 64, 256];
+    println!(
+        "| scenario | TS (min) | default sub-steps | run_sampled (default) | m = 1 | m = 4 | m = 16 | m = 64 | m = 256 |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    let mut cost = Vec::new();
     for text in [CASE1, CASE1R, CASE2] {
         let base = Scenario::from_toml_str(text).unwrap();
         let eps = base.params.eps;
@@ -286,16 +285,44 @@ fn experiment_hold_or_integration() {
             file.simulation.sample_time = Some(ts);
             file.simulation.output_dt = ts;
             let sc = Scenario::from_file(file).unwrap();
-            let mut line = format!("| {} | {ts} | ", sc.file.name);
-            let m = metrics_of(&sc, |acc| {
+            let n_def = default_substeps(&sc, ts);
+            let mut line = format!("| {} | {ts} | {n_def} | ", sc.file.name);
+            let m_rs = metrics_of(&sc, |acc| {
                 run_sampled(&sc, ts, acc).unwrap();
             });
-            line += &cell(&m);
-            for sub in [1usize, 4, 16, 64] {
-                let m = metrics_of(&sc, |acc| run_substepped(&sc, ts, sub, acc));
-                line += &format!(" | {}", cell(&m));
+            let mut busy = (0.0, 0);
+            let m_def = metrics_of(&sc, |acc| busy = run_with(&sc, ts, options(&sc, None), acc));
+            assert_eq!(
+                cell(&m_rs),
+                cell(&m_def),
+                "{} TS = {ts}: the replica is not run_sampled",
+                sc.file.name
+            );
+            if sc.file.name == "paper-case2" {
+                cost.push((ts, n_def, busy.0 / busy.1 as f64));
+            }
+            line += &cell(&m_rs);
+            for &m in &ms {
+                let mm = metrics_of(&sc, |acc| {
+                    run_with(&sc, ts, options(&sc, Some(m)), acc);
+                });
+                line += &format!(" | {}", cell(&mm));
             }
             println!("{line} |");
         }
+    }
+    // One sub-step is one exponential (ETDRK2) step: two evaluations of the derivative, of
+    // which the first sub-step of a sample reuses the one made with the last output; the output
+    // itself is one more evaluation. So a sample of n sub-steps costs 2n evaluations.
+    println!("\npaper-case2, default options: sub-steps, evaluations and wall time per sample");
+    println!("| TS (min) | sub-steps n | evaluations per sample (2n) | per min of process | µs per sample |");
+    println!("|---|---|---|---|---|");
+    for (ts, n, s) in cost {
+        println!(
+            "| {ts} | {n} | {} | {:.0} | {:.2} |",
+            2 * n,
+            2.0 * f64::from(n) / ts,
+            s * 1e6
+        );
     }
 }

@@ -108,6 +108,33 @@ impl ScenarioStudy {
         let all_after = s[i..].iter().all(|r| !r.breaks.is_empty());
         Some((s[i].ts.unwrap_or(f64::NAN), all_after))
     }
+
+    /// The sample times above the first break that do not break (a non-monotone loop: the
+    /// closure or a command step happens to fall on a favourable sample).
+    #[must_use]
+    pub fn unbroken_after_first_break(&self) -> Vec<f64> {
+        let s = self.sampled();
+        let Some(i) = s.iter().position(|r| !r.breaks.is_empty()) else {
+            return Vec::new();
+        };
+        s[i..]
+            .iter()
+            .filter(|r| r.breaks.is_empty())
+            .filter_map(|r| r.ts)
+            .collect()
+    }
+
+    /// `"0.7, 1 min do not break"` for [`Self::unbroken_after_first_break`].
+    fn unbroken_note(&self) -> String {
+        let v = self.unbroken_after_first_break();
+        let list: Vec<String> = v.iter().map(|t| fmt_ts(*t)).collect();
+        format!(
+            "{} {} {} not break",
+            list.join(", "),
+            self.unit,
+            if v.len() == 1 { "does" } else { "do" }
+        )
+    }
 }
 
 /// The unit inside the parentheses of a label such as `t (min)`, or `default`.
@@ -371,14 +398,14 @@ pub fn to_markdown(studies: &[ScenarioStudy], command: &str) -> String {
     );
     let _ = writeln!(
         s,
-        "## Summary\n\n| scenario | ε | loop breaks from TS | largest TS that does not break |\n|---|---|---|---|"
+        "## Summary\n\n| scenario | ε | loop breaks from TS | largest TS below the first break |\n|---|---|---|---|"
     );
     for st in studies {
         let first = match st.first_break() {
             None => format!("does not break up to {} {}", fmt_ts(last_ts(st)), st.unit),
             Some((ts, true)) => format!("{} {}", fmt_ts(ts), st.unit),
             Some((ts, false)) => {
-                format!("{} {} (some larger TS do not break)", fmt_ts(ts), st.unit)
+                format!("{} {} (but {})", fmt_ts(ts), st.unit, st.unbroken_note())
             }
         };
         let ok = st
@@ -897,14 +924,20 @@ pub fn run_study(a: &StudyArgs) -> Result<Vec<PathBuf>, CliError> {
         let st = study_one(sc, &ts, &|m| pb.set_message(m.to_string()))?;
         pb.suspend(|| {
             let verdict = match st.first_break() {
-                None => format!("does not break up to TS = {}", fmt_ts(last_ts(&st))),
-                Some((t, all)) => format!(
-                    "breaks from TS = {}{}",
+                None => format!(
+                    "does not break up to TS = {} {}",
+                    fmt_ts(last_ts(&st)),
+                    st.unit
+                ),
+                Some((t, true)) => format!("breaks from TS = {} {}", fmt_ts(t), st.unit),
+                Some((t, false)) => format!(
+                    "breaks from TS = {} {} (but {})",
                     fmt_ts(t),
-                    if all { "" } else { " (some larger TS do not)" }
+                    st.unit,
+                    st.unbroken_note()
                 ),
             };
-            println!("{}: {verdict} {}", st.name, st.unit);
+            println!("{}: {verdict}", st.name);
         });
         if !trace_ts.is_empty() {
             pb.set_message(format!("{}: traces", sc.file.name));
@@ -1017,6 +1050,42 @@ mod tests {
         let mut faulty = row(0.3, |m| m.nonfinite_rows = 2);
         faulty.faults = 1;
         assert!(judge(&sc, &inside, &faulty)[0].starts_with("non-finite"));
+    }
+
+    #[test]
+    fn larger_sample_times_that_do_not_break_are_listed() {
+        let broken = |ts: f64| {
+            let mut r = row(ts, |_| {});
+            r.breaks.push("e1 out of band".into());
+            r
+        };
+        let mut st = ScenarioStudy {
+            name: "s".into(),
+            description: String::new(),
+            eps: 1e-3,
+            t_settled: 1.0,
+            horizon: 2.0,
+            unit: "min".into(),
+            x1_unit: String::new(),
+            u_unit: String::new(),
+            reference_without_noise: false,
+            rows: vec![
+                row(0.0, |_| {}),
+                row(0.1, |_| {}),
+                broken(0.5),
+                row(0.7, |_| {}),
+            ],
+        };
+        st.rows[0].ts = None;
+        assert_eq!(st.first_break(), Some((0.5, false)));
+        assert_eq!(st.unbroken_after_first_break(), vec![0.7]);
+        assert_eq!(st.unbroken_note(), "0.7 min does not break");
+        st.rows.push(broken(1.0));
+        st.rows.push(row(1.5, |_| {}));
+        assert_eq!(st.unbroken_note(), "0.7, 1.5 min do not break");
+        st.rows.truncate(3);
+        assert_eq!(st.first_break(), Some((0.5, true)));
+        assert!(st.unbroken_after_first_break().is_empty());
     }
 
     #[test]
