@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # dzctl against SciPy's solve_ivp (LSODA, Radau) on the two paper cases, equal work: the same
 # closed loop, tolerances, segments and output grid. Builds the release binary, times
-# `dzctl bench` (with and without rows), writes dzctl's trajectory with `dzctl run`, runs
+# `dzctl bench` with rows on the output grid (`--sink metrics`, against SciPy with t_eval) and
+# without any (`--sink discard`, the solve alone, against SciPy without t_eval), writes dzctl's
+# trajectory with `dzctl run`, runs
 # bench/scipy_reference.py on the same scenario files, and prints the tables of
 # docs/PERFORMANCE.md.
 #
@@ -24,8 +26,8 @@ mkdir -p "$out"
 for c in $cases; do
     sc="scenarios/$c.toml"
     echo "== $c" >&2
-    "$dz" bench "$sc" --repeats "$repeats" --json >"$out/$c.dzctl.json"
-    "$dz" bench "$sc" --repeats "$repeats" --json --no-rows >"$out/$c.dzctl-norows.json"
+    "$dz" bench "$sc" --repeats "$repeats" --json --sink metrics >"$out/$c.dzctl-metrics.json"
+    "$dz" bench "$sc" --repeats "$repeats" --json --sink discard >"$out/$c.dzctl-solve.json"
     "$dz" run "$sc" --out "$out/$c" >/dev/null
     "$py" bench/scipy_reference.py "$sc" --dzctl-csv "$out/$c/timeseries.csv" \
         --repeats "$py_repeats" --reference --match-accuracy --json "$out/$c.scipy.json"

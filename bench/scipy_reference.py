@@ -506,7 +506,8 @@ def time_rhs_call(c: Case, calls: int = 20000) -> float:
 
 
 def match_accuracy(c: Case, t_ref, x_ref, target: float, repeats: int) -> dict:
-    """LSODA at the loosest scaled tolerances whose max |dx1| from the reference is <= target."""
+    """LSODA at the loosest scaled tolerances whose max |dx1| from the reference is <= target,
+    timed with t_eval on the grid (median_s) and without (bare_median_s)."""
     scan, best = [], None
     for f in (1, 3, 10, 30, 100, 300, 1000):
         t, Y, _ = simulate(c, "LSODA", c.rtol * f, c.atol * f, dense=True)
@@ -523,6 +524,13 @@ def match_accuracy(c: Case, t_ref, x_ref, target: float, repeats: int) -> dict:
             times.append(time.perf_counter() - t0)
         out["median_s"] = statistics.median(times)
         out["min_s"] = min(times)
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            simulate(c, "LSODA", best["rtol"], best["atol"], dense=False)
+            times.append(time.perf_counter() - t0)
+        out["bare_median_s"] = statistics.median(times)
+        out["bare_min_s"] = min(times)
     return out
 
 

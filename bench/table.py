@@ -20,8 +20,8 @@ def main():
     out, cases = sys.argv[1], sys.argv[2:]
     rows, bare, acc, rhs = [], [], [], []
     for c in cases:
-        dz = json.load(open(f"{out}/{c}.dzctl.json"))["results"][0]
-        dzb = json.load(open(f"{out}/{c}.dzctl-norows.json"))["results"][0]
+        dz = json.load(open(f"{out}/{c}.dzctl-metrics.json"))["results"][0]
+        dzb = json.load(open(f"{out}/{c}.dzctl-solve.json"))["results"][0]
         sp = json.load(open(f"{out}/{c}.scipy.json"))
         ls, ra = sp["methods"]["LSODA"], sp["methods"]["Radau"]
         d, db = dz["median_s"], dzb["median_s"]
@@ -34,7 +34,7 @@ def main():
         bare.append(
             f"| {c} | {ms(db)} | {ms(ls['bare_median_s'])} | {ms(ra['bare_median_s'])} "
             f"| {ls['bare_median_s'] / db:.0f}x | {ra['bare_median_s'] / db:.0f}x "
-            f"| {dz['steps']} / {dz['rhs_evals']} | {ls['steps']} / {ls['nfev']} "
+            f"| {dzb['steps']} / {dzb['rhs_evals']} | {ls['steps']} / {ls['nfev']} "
             f"| {ra['steps']} / {ra['nfev']} |"
         )
         rhs.append(f"{c}: {sp['rhs_call_s'] * 1e6:.2f} us")
@@ -43,7 +43,8 @@ def main():
             m = sp.get("lsoda_matched", {})
             ch = m.get("chosen")
             matched = (
-                f"rtol {ch['rtol']:.0e}: {ms(m['median_s'])}, {m['median_s'] / d:.0f}x"
+                f"rtol {ch['rtol']:.0e}: {ms(m['median_s'])} / {ms(m['bare_median_s'])}, "
+                f"{m['median_s'] / d:.0f}x / {m['bare_median_s'] / db:.0f}x"
                 if ch
                 else "none"
             )
@@ -53,7 +54,7 @@ def main():
                 f"| {e(ref['LSODA']['max_du'])} | {e(ref['Radau']['max_du'])} | {matched} |"
             )
     print(
-        "Whole case, rows on the 0.001 min grid (dzctl: `dzctl bench`, Discard sink; SciPy: "
+        "Whole case, rows on the 0.001 min grid (dzctl: `dzctl bench --sink metrics`; SciPy: "
         "solve_ivp with t_eval on the same grid), median wall time per run\n"
     )
     print(
@@ -62,7 +63,7 @@ def main():
     )
     print("|---|---:|---:|---:|---:|---:|---:|---:|")
     print("\n".join(rows))
-    print("\nIntegration alone (dzctl `--no-rows`; SciPy without t_eval)\n")
+    print("\nSolve alone (dzctl `--sink discard`: no rows; SciPy without t_eval)\n")
     print(
         "| case | dzctl | LSODA | Radau | LSODA/dzctl | Radau/dzctl "
         "| dzctl steps / rhs | LSODA steps / rhs | Radau steps / rhs |"
@@ -76,8 +77,8 @@ def main():
     if acc:
         print(
             "\nDistance from a tight reference (Radau, rtol 1e-12, atol 1e-16) on the grid, and "
-            "LSODA at matched accuracy (loosest scaled tolerances with max abs dx1 within dzctl's; "
-            "ratio against dzctl with rows)\n"
+            "LSODA at matched accuracy (loosest scaled tolerances with max abs dx1 within dzctl's), "
+            "timed with t_eval / without, and the ratios against dzctl with rows / the solve alone\n"
         )
         print(
             "| case | dzctl dx1 | LSODA dx1 | Radau dx1 | dzctl du | LSODA du | Radau du "

@@ -3,8 +3,10 @@
 //! - `step/auto`, `step/manual`: one sampled-data [`Controller::step`] (dt = 0.001 min), replaying
 //!   a recorded run of the reactor (closed loop, and the open-loop phase before it) so that the
 //!   controller's states, dead zones and saturation evolve as in that run;
-//! - `evaluate/auto`, `evaluate/manual`: one evaluation of the continuous-time derivatives
-//!   [`LoopState::evaluate`], the function an ODE solver calls.
+//! - `evaluate/auto`, `evaluate/manual`: one evaluation of the continuous-time derivatives and
+//!   signals [`LoopState::evaluate`], the function an ODE solver calls;
+//!   `evaluate/derivative_auto`: the derivatives alone ([`LoopState::derivative`]), what `step`'s
+//!   second ETDRK2 stage evaluates.
 //!
 //! Parameters are Table 1, case 1 (as in `scenarios/paper-case1.toml`). Run with
 //! `cargo bench -p dzctl-core --bench controller`; results are in `docs/PERFORMANCE.md`.
@@ -126,7 +128,9 @@ fn record() -> Recording {
 
 /// Replays `samples` through clones of `start`, one `step` per iteration; a fresh clone starts
 /// each pass, so every pass repeats the recorded run (the clone costs one copy per pass of
-/// thousands of steps).
+/// thousands of steps). The output is kept observable with `black_box(&out)`, which forces every
+/// field to be written without copying the ~200-byte `Output` (returning it by value from the
+/// closure made criterion copy it twice more: about 15 ns per iteration that are not `step`'s).
 fn replay(b: &mut criterion::Bencher<'_>, start: &Controller, samples: &[Sample], first_dt: f64) {
     let mut ctrl = start.clone();
     let mut i = 0usize;
@@ -134,12 +138,12 @@ fn replay(b: &mut criterion::Bencher<'_>, start: &Controller, samples: &[Sample]
         let s = samples[i];
         let dt = if i == 0 { first_dt } else { DT };
         let out = ctrl.step(black_box(s.x1), black_box(s.r), known(s.x1), dt);
+        black_box(&out);
         i += 1;
         if i == samples.len() {
             i = 0;
             ctrl = start.clone();
         }
-        black_box(out)
     });
 }
 
@@ -174,15 +178,29 @@ fn bench_evaluate(c: &mut Criterion) {
         known: known(0.0101),
     };
     let mut g = c.benchmark_group("evaluate");
+    // As in `replay`: the result is observed in place (`black_box(&r)`), not copied out.
     g.bench_function("auto", |b| {
-        b.iter(|| black_box(black_box(&st).evaluate(&p, black_box(&inp), Drive::Auto)));
+        b.iter(|| {
+            let r = black_box(&st).evaluate(&p, black_box(&inp), Drive::Auto);
+            black_box(&r);
+        });
+    });
+    // The derivative alone (no `Signals`), as `step`'s ETDRK2 stages evaluate it.
+    g.bench_function("derivative_auto", |b| {
+        b.iter(|| {
+            let d = black_box(&st).derivative(&p, black_box(&inp), Drive::Auto);
+            black_box(&d);
+        });
     });
     let manual = Drive::Manual {
         u: 0.005,
         filters: FilterPolicy::Hold,
     };
     g.bench_function("manual", |b| {
-        b.iter(|| black_box(black_box(&st).evaluate(&p, black_box(&inp), manual)));
+        b.iter(|| {
+            let r = black_box(&st).evaluate(&p, black_box(&inp), manual);
+            black_box(&r);
+        });
     });
     g.finish();
 }

@@ -1,22 +1,70 @@
 //! `dzctl bench`: in-process timing of whole scenario runs.
 //!
 //! Each scenario is loaded once, run `--warmup` times untimed, then `--repeats` times, each run
-//! timed on its own with a monotonic clock and the output sent to [`Discard`]: the number is the
-//! simulation alone (integration, controller, the row signals the run computes), without
-//! recording, files or plots. The integrator work (steps, right-hand-side evaluations) is that of
-//! one run; every run of a scenario does the same work. `--no-rows` moves the output grid to
-//! `{0, horizon}`, which leaves the integration alone (the solver's steps do not depend on the
-//! output times: rows are interpolated).
+//! timed on its own with a monotonic clock, without files or plots. `--sink` picks what receives
+//! the output:
+//!
+//! - `discard` (default): [`Discard`] wants no rows, so the run computes none: the solve alone
+//!   (integration and controller), whatever `simulation.output_dt` says;
+//! - `metrics`: a [`MetricsAccumulator`] (what the claims report and sweeps need): every row of the
+//!   output grid is interpolated, its signals evaluated and accumulated;
+//! - `trace`: a full in-memory [`Trace`] of every row (what keeping the trajectory costs).
+//!
+//! The integrator work (steps, right-hand-side evaluations) is that of one run; every run of a
+//! scenario does the same work, with any sink (rows are interpolated, the solver's steps do not
+//! depend on them).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use dzctl_sim::record::Discard;
-use dzctl_sim::run::{run as run_scenario, RunSummary};
+use dzctl_sim::claims::metrics_config;
+use dzctl_sim::metrics::MetricsAccumulator;
+use dzctl_sim::record::{Discard, Trace};
+use dzctl_sim::run::{run as run_scenario, RunError, RunSummary};
 use dzctl_sim::scenario::Scenario;
 use serde_json::json;
 
 use crate::error::CliError;
+
+/// What receives the rows of a timed run.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SinkKind {
+    /// No rows at all: the solve alone.
+    Discard,
+    /// Rows on the output grid, streamed into the metrics of the claims report.
+    Metrics,
+    /// Rows on the output grid, every one kept in memory.
+    Trace,
+}
+
+impl SinkKind {
+    fn name(self) -> &'static str {
+        match self {
+            SinkKind::Discard => "discard",
+            SinkKind::Metrics => "metrics",
+            SinkKind::Trace => "trace",
+        }
+    }
+
+    /// One run of `sc` into a fresh sink of this kind.
+    fn run(self, sc: &Scenario) -> Result<RunSummary, RunError> {
+        match self {
+            SinkKind::Discard => run_scenario(sc, &mut Discard),
+            SinkKind::Metrics => {
+                let mut acc = MetricsAccumulator::new(metrics_config(sc));
+                let s = run_scenario(sc, &mut acc)?;
+                std::hint::black_box(acc.finish());
+                Ok(s)
+            }
+            SinkKind::Trace => {
+                let mut tr = Trace::new(sc.plant.as_plant().extra_names(), 1);
+                let s = run_scenario(sc, &mut tr)?;
+                std::hint::black_box(tr.len());
+                Ok(s)
+            }
+        }
+    }
+}
 
 /// Arguments of `dzctl bench`.
 #[derive(clap::Args, Debug)]
@@ -30,13 +78,13 @@ pub struct BenchArgs {
     /// Untimed runs per scenario before the timed ones.
     #[arg(long, default_value_t = 1)]
     pub warmup: u32,
+    /// What receives the output: `discard` computes no rows (the solve alone), `metrics` and
+    /// `trace` compute every row of the output grid.
+    #[arg(long, value_enum, default_value_t = SinkKind::Discard)]
+    pub sink: SinkKind,
     /// Print one JSON document instead of a table.
     #[arg(long)]
     pub json: bool,
-    /// Compute rows only at t = 0 and at the horizon (`simulation.output_dt` set to the
-    /// horizon): the integration alone, without the row signals of every output time.
-    #[arg(long)]
-    pub no_rows: bool,
 }
 
 /// The timings of one scenario.
@@ -71,25 +119,17 @@ fn median(sorted: &[f64]) -> f64 {
     }
 }
 
-fn time_one(path: &Path, warmup: u32, repeats: u32, no_rows: bool) -> Result<Timing, CliError> {
-    let mut sc = crate::load(path)?;
-    if no_rows {
-        let mut file = sc.file.clone();
-        file.simulation.output_dt = file.simulation.horizon;
-        sc = Scenario::from_file(file).map_err(|mut e| {
-            e.file = Some(path.display().to_string());
-            CliError::Input(e.to_string())
-        })?;
-    }
-    let fail = |e: dzctl_sim::run::RunError| CliError::Run(format!("{}: {e}", sc.file.name));
+fn time_one(path: &Path, a: &BenchArgs) -> Result<Timing, CliError> {
+    let sc = crate::load(path)?;
+    let fail = |e: RunError| CliError::Run(format!("{}: {e}", sc.file.name));
     let mut summary = None;
-    for _ in 0..warmup {
-        summary = Some(run_scenario(&sc, &mut Discard).map_err(fail)?);
+    for _ in 0..a.warmup {
+        summary = Some(a.sink.run(&sc).map_err(fail)?);
     }
-    let mut times = Vec::with_capacity(repeats as usize);
-    for _ in 0..repeats {
+    let mut times = Vec::with_capacity(a.repeats as usize);
+    for _ in 0..a.repeats {
         let t0 = Instant::now();
-        let s = run_scenario(&sc, &mut Discard).map_err(fail)?;
+        let s = a.sink.run(&sc).map_err(fail)?;
         times.push(t0.elapsed().as_secs_f64());
         std::hint::black_box(&s);
         summary = Some(s);
@@ -123,7 +163,7 @@ fn fmt_time(s: f64) -> String {
 pub fn run(a: BenchArgs) -> Result<(), CliError> {
     let mut results = Vec::with_capacity(a.scenarios.len());
     for path in &a.scenarios {
-        results.push(time_one(path, a.warmup, a.repeats, a.no_rows)?);
+        results.push(time_one(path, &a)?);
     }
     if a.json {
         let items: Vec<_> = results
@@ -155,7 +195,7 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
                 })
             })
             .collect();
-        let doc = json!({ "sink": "discard", "no_rows": a.no_rows, "results": items });
+        let doc = json!({ "sink": a.sink.name(), "results": items });
         let text = serde_json::to_string_pretty(&doc).map_err(|e| CliError::Run(e.to_string()))?;
         println!("{text}");
         return Ok(());
@@ -178,11 +218,12 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
         );
     }
     println!(
-        "(wall time per run, {} timed runs after {} warm-up, output discarded{})",
+        "(wall time per run, {} timed runs after {} warm-up, sink `{}`{})",
         a.repeats,
         a.warmup,
-        if a.no_rows {
-            ", rows only at t = 0 and the horizon"
+        a.sink.name(),
+        if a.sink == SinkKind::Discard {
+            ": no rows, the solve alone"
         } else {
             ""
         }
