@@ -450,6 +450,10 @@ impl Controller {
         h: f64,
         u: f64,
     ) {
+        if h <= self.substep {
+            self.advance(st, prev, cur, h, u);
+            return;
+        }
         let n = libm::ceil(h / self.substep);
         let n = if n < 1.0 {
             1

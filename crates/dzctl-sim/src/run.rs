@@ -165,8 +165,9 @@ impl OutputGrid {
     }
 }
 
-/// Output rows per call of the integrator: a segment with more rows is integrated in chunks.
-const OUTPUT_CHUNK: usize = 65_536;
+/// Output rows per call of the integrator: a segment with more rows is integrated in chunks
+/// (8 MiB of output times at most; each chunk restarts the integrator).
+const OUTPUT_CHUNK: usize = 1 << 20;
 
 /// Sends one row: the plant's true δ1, δ2 and extras are computed here.
 fn emit(sink: &mut dyn Sink, sc: &Scenario, t: f64, x: &[f64], sig: &Signals, closed: bool) {
@@ -207,6 +208,15 @@ fn open_loop_drive(sc: &Scenario) -> Drive {
 /// # Errors
 /// [`RunError::Integrate`] when a segment fails.
 pub fn run_continuous(sc: &Scenario, sink: &mut dyn Sink) -> Result<RunSummary, RunError> {
+    run_continuous_chunked(sc, sink, OUTPUT_CHUNK)
+}
+
+/// [`run_continuous`] with at most `chunk` output rows per integrator call.
+fn run_continuous_chunked(
+    sc: &Scenario,
+    sink: &mut dyn Sink,
+    chunk: usize,
+) -> Result<RunSummary, RunError> {
     let plant = sc.plant.as_plant();
     let p = &sc.params;
     let n = plant.dim();
@@ -219,7 +229,7 @@ pub fn run_continuous(sc: &Scenario, sink: &mut dyn Sink) -> Result<RunSummary, 
     let bounds = segment_bounds(sc);
     let grid = OutputGrid::new(sim.horizon, sim.output_dt);
     let wants_rows = sink.wants_rows();
-    let mut times = Vec::with_capacity(grid.len().min(OUTPUT_CHUNK));
+    let mut times = Vec::with_capacity(grid.len().min(chunk));
     let mut summary = RunSummary {
         t_close,
         ..RunSummary::default()
@@ -257,7 +267,7 @@ pub fn run_continuous(sc: &Scenario, sink: &mut dyn Sink) -> Result<RunSummary, 
         loop {
             // the next chunk of output times in (t0, b] (from t = 0 on in the first segment)
             times.clear();
-            while wants_rows && gi < grid.len() && grid.at(gi) <= b && times.len() < OUTPUT_CHUNK {
+            while wants_rows && gi < grid.len() && grid.at(gi) <= b && times.len() < chunk {
                 times.push(grid.at(gi));
                 gi += 1;
             }
@@ -402,4 +412,46 @@ pub fn run_sampled(sc: &Scenario, ts: f64, sink: &mut dyn Sink) -> Result<RunSum
         }
     }
     Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::record::Trace;
+
+    /// A segment with more rows than one integrator call takes is integrated in chunks: every
+    /// grid row is there, at its time, and the rows agree with the unchunked run to the
+    /// integrator's tolerance (each chunk restarts the integrator).
+    #[test]
+    fn chunked_output_keeps_every_row() {
+        let text = include_str!("../../../scenarios/paper-case2.toml");
+        let mut file = Scenario::from_toml_str(text).unwrap().file;
+        file.simulation.output_dt = 0.01;
+        let sc = Scenario::from_file(file).unwrap();
+        let mut whole = Trace::new(sc.plant.as_plant().extra_names(), 1);
+        let mut chunked = whole.clone();
+        run_continuous_chunked(&sc, &mut whole, OUTPUT_CHUNK).unwrap();
+        let s = run_continuous_chunked(&sc, &mut chunked, 37).unwrap();
+        assert_eq!(whole.len(), 1201);
+        assert_eq!(chunked.column("t"), whole.column("t"));
+        let (a, b) = (chunked.column("x1").unwrap(), whole.column("x1").unwrap());
+        let worst = a
+            .iter()
+            .zip(b)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-8, "{worst}");
+        assert_eq!(s.rows, 1201);
+    }
+
+    #[test]
+    fn output_grid_ends_at_the_horizon() {
+        let g = OutputGrid::new(1.0, 0.3);
+        assert_eq!(g.len(), 5);
+        assert!((g.at(3) - 0.9).abs() < 1e-15);
+        assert_eq!(g.at(4), 1.0);
+        let g = OutputGrid::new(1.0, 0.25);
+        assert_eq!(g.len(), 5);
+        assert_eq!(g.at(4), 1.0);
+    }
 }

@@ -147,30 +147,3 @@ fn integration_converges_between_tolerances() {
         assert!(lx1 < 1e-6, "{name}: {lx1}");
     }
 }
-
-/// A segment with more output rows than one integrator call takes is integrated in chunks: every
-/// grid row is there, and the rows agree with a coarser run's at the common times.
-#[test]
-fn long_outputs_are_chunked_without_losing_rows() {
-    let fine = trace_at_dt(CASE2, 1e-4);
-    let coarse = trace_at_dt(CASE2, 1e-3);
-    let t = fine.column("t").unwrap();
-    assert_eq!(t.len(), 120_001);
-    for (k, tk) in t.iter().enumerate().step_by(1000) {
-        assert!((tk - k as f64 * 1e-4).abs() < 1e-12, "{k}: {tk}");
-    }
-    let (xf, xc) = (fine.column("x1").unwrap(), coarse.column("x1").unwrap());
-    let worst = (0..xc.len())
-        .map(|i| (xf[10 * i] - xc[i]).abs())
-        .fold(0.0, f64::max);
-    assert!(worst < 2e-8, "{worst}");
-}
-
-fn trace_at_dt(text: &str, dt: f64) -> Trace {
-    let mut file = load(text).file;
-    file.simulation.output_dt = dt;
-    let sc = Scenario::from_file(file).unwrap();
-    let mut tr = Trace::new(sc.plant.as_plant().extra_names(), 1);
-    run(&sc, &mut tr).unwrap();
-    tr
-}
