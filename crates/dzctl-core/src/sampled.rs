@@ -311,18 +311,25 @@ impl Controller {
         if !r.is_finite() {
             return self.fault(Fault::Command(r), dt);
         }
-        for (field, value) in [
-            ("f_1a", known.f_1a),
-            ("f_1b", known.f_1b),
-            ("f_2c", known.f_2c),
-        ] {
-            if !value.is_finite() {
-                return self.fault(Fault::KnownTerm { field, value }, dt);
+        if !known.is_finite() {
+            for (field, value) in [
+                ("f_1a", known.f_1a),
+                ("f_1b", known.f_1b),
+                ("f_2c", known.f_2c),
+            ] {
+                if !value.is_finite() {
+                    return self.fault(Fault::KnownTerm { field, value }, dt);
+                }
             }
         }
         let cur = Sample { x1, r, known };
         let mut next = self.state;
-        if let Some(prev) = self.prev {
+        if let (Some(prev), 0) = (self.prev, self.gap.n) {
+            // No faulty samples since the last valid one: one interval, driven by the last output.
+            if dt > 0.0 {
+                self.advance_substeps(&mut next, &prev, &cur, dt, self.u_applied);
+            }
+        } else if let Some(prev) = self.prev {
             // The interval ending now was driven by the last output; earlier faulty intervals
             // by what was output then. Each part is integrated with its own input, the
             // measurement and known terms interpolated linearly across the whole gap.
