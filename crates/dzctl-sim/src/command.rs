@@ -53,6 +53,22 @@ impl Command {
         }
     }
 
+    /// The command ready for repeated evaluation (constants of the pH model computed once).
+    #[must_use]
+    pub fn prepare(&self) -> PreparedCommand<'_> {
+        match self {
+            Command::Ph { ph, a_tot } => {
+                let (slope, offset) = ph.base_line();
+                PreparedCommand::Ph {
+                    slope,
+                    offset,
+                    a_tot,
+                }
+            }
+            other => PreparedCommand::Direct(other),
+        }
+    }
+
     /// Times where r or its slope jumps.
     #[must_use]
     pub fn breakpoints(&self) -> Vec<f64> {
@@ -90,6 +106,37 @@ impl Command {
                     .map_err(|(field, message)| SignalError { field, message })?;
                 a_tot.validate()
             }
+        }
+    }
+}
+
+/// A [`Command`] prepared by [`Command::prepare`]: same values, cheaper to evaluate.
+#[derive(Clone, Copy, Debug)]
+pub enum PreparedCommand<'a> {
+    /// Evaluated as the command itself.
+    Direct(&'a Command),
+    /// Appendix A: `r = slope·A_tot(t) + offset` ([`PhModel::base_line`]).
+    Ph {
+        /// K_a/(K_a + H).
+        slope: f64,
+        /// K_w/H + carbonate charge − H − M_u.
+        offset: f64,
+        /// A_tot(t).
+        a_tot: &'a Signal,
+    },
+}
+
+impl PreparedCommand<'_> {
+    /// r(t).
+    #[must_use]
+    pub fn eval(&self, t: f64) -> f64 {
+        match self {
+            PreparedCommand::Direct(c) => c.eval(t),
+            PreparedCommand::Ph {
+                slope,
+                offset,
+                a_tot,
+            } => slope * a_tot.eval(t) + offset,
         }
     }
 }

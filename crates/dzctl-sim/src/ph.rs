@@ -40,8 +40,19 @@ impl PhModel {
     /// The base concentration C_b that gives `ph_target` with total acid `a_tot`.
     #[must_use]
     pub fn base_for_ph(&self, a_tot: f64) -> f64 {
+        let (slope, offset) = self.base_line();
+        slope * a_tot + offset
+    }
+
+    /// At the target pH the balance is affine in A_tot: `C_b = slope·A_tot + offset` with
+    /// `slope = K_a/(K_a + H)` and `offset = K_w/H + carbonate charge − H − M_u`,
+    /// `H = 10^(−pH)`. Computed once, it makes the command cheap to evaluate.
+    #[must_use]
+    pub fn base_line(&self) -> (f64, f64) {
         let h = 10f64.powf(-self.ph_target);
-        self.charge_excess(h, a_tot) - h - self.m_u
+        let slope = self.k_a / (self.k_a + h);
+        let offset = self.charge_excess(h, 0.0) - h - self.m_u;
+        (slope, offset)
     }
 
     /// Anion charge: `K_w/H + A_tot K_a/(K_a+H) + carbonate_charge(H)`.

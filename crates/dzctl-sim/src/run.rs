@@ -9,7 +9,7 @@ use dzctl_core::{
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 
-use crate::command::Command;
+use crate::command::PreparedCommand;
 use crate::integrate::{integrate_segment, IntegrateError, OdeSystem, SegmentStats, SolverOptions};
 use crate::plant::{true_deltas, Plant, MAX_PLANT_STATES};
 use crate::record::{Row, Sink};
@@ -80,24 +80,27 @@ pub fn run(sc: &Scenario, sink: &mut dyn Sink) -> Result<RunSummary, RunError> {
 struct LoopOde<'a> {
     plant: &'a dyn Plant,
     p: &'a Params,
-    cmd: &'a Command,
+    cmd: PreparedCommand<'a>,
     drive: Drive,
     n: usize,
 }
 
 impl LoopOde<'_> {
-    fn signals(&self, t: f64, y: &[f64]) -> (LoopState, Signals) {
+    /// The derivative, the signals and the command r at (t, y).
+    fn signals(&self, t: f64, y: &[f64]) -> (LoopState, Signals, f64) {
         let x1 = y[0];
         let ctrl: &[f64; N_STATES] = y[self.n..self.n + N_STATES]
             .try_into()
             .expect("state vector has plant + N_STATES entries");
         let ls = LoopState::from_array(ctrl);
+        let r = self.cmd.eval(t);
         let inputs = Inputs {
             x1,
-            r: self.cmd.eval(t),
+            r,
             known: self.plant.known(t, x1),
         };
-        ls.evaluate(self.p, &inputs, self.drive)
+        let (d, sig) = ls.evaluate(self.p, &inputs, self.drive);
+        (d, sig, r)
     }
 }
 
@@ -107,7 +110,7 @@ impl OdeSystem for LoopOde<'_> {
     }
 
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
-        let (d, sig) = self.signals(t, y);
+        let (d, sig, _) = self.signals(t, y);
         self.plant
             .derivative(t, &y[..self.n], sig.u, &mut dy[..self.n]);
         dy[self.n..].copy_from_slice(&d.to_array());
@@ -170,10 +173,17 @@ impl OutputGrid {
 const OUTPUT_CHUNK: usize = 1 << 20;
 
 /// Sends one row: the plant's true δ1, δ2 and extras are computed here.
-fn emit(sink: &mut dyn Sink, sc: &Scenario, t: f64, x: &[f64], sig: &Signals, closed: bool) {
+fn emit(
+    sink: &mut dyn Sink,
+    sc: &Scenario,
+    t: f64,
+    x: &[f64],
+    sig: &Signals,
+    r: f64,
+    closed: bool,
+) {
     let plant = sc.plant.as_plant();
     let p = &sc.params;
-    let r = sc.file.command.eval(t);
     let (delta1, delta2) = true_deltas(plant, t, x, sig.u, p.a_2, p.b_m);
     let mut extras = [0.0; MAX_EXTRAS];
     let ne = plant.extra_names().len().min(MAX_EXTRAS);
@@ -225,6 +235,7 @@ fn run_continuous_chunked(
     y[..n].copy_from_slice(&plant.initial_state()[..n]);
     y[n..].copy_from_slice(&LoopState::from_initial(&sc.init).to_array());
     let sim = &sc.file.simulation;
+    let cmd = sc.file.command.prepare();
     let opts = SolverOptions::new(sim.method.into(), sc.tol);
     let bounds = segment_bounds(sc);
     let grid = OutputGrid::new(sim.horizon, sim.output_dt);
@@ -257,7 +268,7 @@ fn run_continuous_chunked(
         let ode = LoopOde {
             plant,
             p,
-            cmd: &sc.file.command,
+            cmd,
             drive,
             n,
         };
@@ -275,8 +286,8 @@ fn run_continuous_chunked(
             let t1 = if more { times[times.len() - 1] } else { b };
             if t1 > t0 {
                 let s = integrate_segment(&ode, &opts, t0, t1, &mut y, &times, |t, yy| {
-                    let (_, sig) = ode.signals(t, yy);
-                    emit(sink, sc, t, &yy[..n], &sig, closed);
+                    let (_, sig, r) = ode.signals(t, yy);
+                    emit(sink, sc, t, &yy[..n], &sig, r, closed);
                     rows += 1;
                 })
                 .map_err(|source| RunError::Integrate { t0, source })?;
@@ -284,8 +295,8 @@ fn run_continuous_chunked(
             } else {
                 // a row exactly at t0 (t = 0 of the first segment)
                 for &t in &times {
-                    let (_, sig) = ode.signals(t, &y);
-                    emit(sink, sc, t, &y[..n], &sig, closed);
+                    let (_, sig, r) = ode.signals(t, &y);
+                    emit(sink, sc, t, &y[..n], &sig, r, closed);
                     rows += 1;
                 }
             }
@@ -348,6 +359,7 @@ pub fn run_sampled(sc: &Scenario, ts: f64, sink: &mut dyn Sink) -> Result<RunSum
     let p = &sc.params;
     let n = plant.dim();
     let sim = &sc.file.simulation;
+    let cmd = sc.file.command.prepare();
     let t_close = sc.t_close();
     let opts = Options {
         manual_filters: match sc.file.controller.start {
@@ -390,7 +402,7 @@ pub fn run_sampled(sc: &Scenario, ts: f64, sink: &mut dyn Sink) -> Result<RunSum
         } else {
             x[0]
         };
-        let r = sc.file.command.eval(t);
+        let r = cmd.eval(t);
         let known = plant.known(t, meas);
         let out = ctrl.step(meas, r, known, if k == 0 { 0.0 } else { ts });
         if out.fault.is_some() {
@@ -401,7 +413,7 @@ pub fn run_sampled(sc: &Scenario, ts: f64, sink: &mut dyn Sink) -> Result<RunSum
             let mut sig = out.signals;
             sig.x1 = x[0];
             let closed = !matches!(out.mode, Mode::Manual { .. });
-            emit(sink, sc, t, &x[..n], &sig, closed);
+            emit(sink, sc, t, &x[..n], &sig, r, closed);
             summary.rows += 1;
         }
         summary.segments += 1;
