@@ -11,7 +11,7 @@ use rand_distr::{Distribution, Normal};
 
 use crate::command::PreparedCommand;
 use crate::integrate::{integrate_segment, IntegrateError, OdeSystem, SegmentStats, SolverOptions};
-use crate::plant::{true_deltas, Plant, MAX_PLANT_STATES};
+use crate::plant::{rk4_held, true_deltas, Plant};
 use crate::record::{Row, Sink};
 use crate::scenario::{Scenario, StartPolicy};
 
@@ -321,32 +321,6 @@ fn add_stats(acc: &mut SegmentStats, s: &SegmentStats) {
     acc.linear_solver_setups += s.linear_solver_setups;
 }
 
-/// One classical RK4 step of the plant with the input held.
-fn rk4_plant(plant: &dyn Plant, t: f64, x: &mut [f64], u: f64, h: f64) {
-    let n = x.len();
-    let mut k1 = [0.0; MAX_PLANT_STATES];
-    let mut k2 = [0.0; MAX_PLANT_STATES];
-    let mut k3 = [0.0; MAX_PLANT_STATES];
-    let mut k4 = [0.0; MAX_PLANT_STATES];
-    let mut tmp = [0.0; MAX_PLANT_STATES];
-    plant.derivative(t, x, u, &mut k1[..n]);
-    for i in 0..n {
-        tmp[i] = x[i] + 0.5 * h * k1[i];
-    }
-    plant.derivative(t + 0.5 * h, &tmp[..n], u, &mut k2[..n]);
-    for i in 0..n {
-        tmp[i] = x[i] + 0.5 * h * k2[i];
-    }
-    plant.derivative(t + 0.5 * h, &tmp[..n], u, &mut k3[..n]);
-    for i in 0..n {
-        tmp[i] = x[i] + h * k3[i];
-    }
-    plant.derivative(t + h, &tmp[..n], u, &mut k4[..n]);
-    for i in 0..n {
-        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-    }
-}
-
 /// Sampled-data run: the controller's [`Controller::step`] at every `k·ts`, its output held
 /// (zero-order hold) while the plant is integrated by classical RK4 with steps of at most
 /// `simulation.plant_max_step`. Rows are recorded at the samples (every `output_dt/ts`-th one
@@ -419,7 +393,7 @@ pub fn run_sampled(sc: &Scenario, ts: f64, sink: &mut dyn Sink) -> Result<RunSum
         summary.segments += 1;
         if k < samples {
             for j in 0..substeps {
-                rk4_plant(plant, t + j as f64 * h, &mut x[..n], u, h);
+                rk4_held(plant, t + j as f64 * h, &mut x[..n], u, h);
             }
         }
     }

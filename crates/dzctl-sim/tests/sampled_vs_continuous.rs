@@ -13,7 +13,7 @@ use std::time::Instant;
 use dzctl_core::{Controller, FilterPolicy, Mode, Options};
 use dzctl_sim::claims::metrics_config;
 use dzctl_sim::metrics::{Metrics, MetricsAccumulator};
-use dzctl_sim::plant::{true_deltas, Plant};
+use dzctl_sim::plant::{rk4_held, true_deltas, Plant};
 use dzctl_sim::record::{Row, Sink, Trace};
 use dzctl_sim::run::{run_continuous, run_sampled};
 use dzctl_sim::scenario::{Scenario, StartPolicy};
@@ -136,31 +136,6 @@ fn case1_reachable_sampled_loop_converges_to_continuous() {
 // `cargo test --release -p dzctl-sim --test sampled_vs_continuous -- --ignored --nocapture`.
 // ---------------------------------------------------------------------------------------------
 
-fn rk4(plant: &dyn Plant, t: f64, x: &mut [f64], u: f64, h: f64) {
-    let n = x.len();
-    let mut k1 = [0.0; 4];
-    let mut k2 = [0.0; 4];
-    let mut k3 = [0.0; 4];
-    let mut k4 = [0.0; 4];
-    let mut tmp = [0.0; 4];
-    plant.derivative(t, x, u, &mut k1[..n]);
-    for i in 0..n {
-        tmp[i] = x[i] + 0.5 * h * k1[i];
-    }
-    plant.derivative(t + 0.5 * h, &tmp[..n], u, &mut k2[..n]);
-    for i in 0..n {
-        tmp[i] = x[i] + 0.5 * h * k2[i];
-    }
-    plant.derivative(t + 0.5 * h, &tmp[..n], u, &mut k3[..n]);
-    for i in 0..n {
-        tmp[i] = x[i] + h * k3[i];
-    }
-    plant.derivative(t + h, &tmp[..n], u, &mut k4[..n]);
-    for i in 0..n {
-        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-    }
-}
-
 /// The controller's options as `run_sampled` sets them (filter policy from the scenario's start
 /// policy), with the integration of one sample given by `substep`:
 /// `None` the defaults (equal sub-steps of at most 10·τ_T1, at most 64 of them), `Some(m)`
@@ -236,7 +211,7 @@ fn run_with(sc: &Scenario, ts: f64, opts: Options, sink: &mut dyn Sink) -> (f64,
         });
         if k < samples {
             for j in 0..sub {
-                rk4(plant, t + j as f64 * hp, &mut x[..n], u, hp);
+                rk4_held(plant, t + j as f64 * hp, &mut x[..n], u, hp);
             }
         }
     }

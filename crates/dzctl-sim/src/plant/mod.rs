@@ -77,3 +77,30 @@ pub fn true_deltas<P: Plant + ?Sized>(
     let delta2 = b_m * u + k.f_2c - a_2 * x[1] - dx[1];
     (delta1, delta2)
 }
+
+/// One classical RK4 step of length `h` of the plant with the input `u` held (the plant between
+/// samples of a sampled-data run). `x.len()` is the plant's dimension.
+pub fn rk4_held(plant: &dyn Plant, t: f64, x: &mut [f64], u: f64, h: f64) {
+    let n = x.len();
+    let mut k1 = [0.0; MAX_PLANT_STATES];
+    let mut k2 = [0.0; MAX_PLANT_STATES];
+    let mut k3 = [0.0; MAX_PLANT_STATES];
+    let mut k4 = [0.0; MAX_PLANT_STATES];
+    let mut tmp = [0.0; MAX_PLANT_STATES];
+    plant.derivative(t, x, u, &mut k1[..n]);
+    for i in 0..n {
+        tmp[i] = x[i] + 0.5 * h * k1[i];
+    }
+    plant.derivative(t + 0.5 * h, &tmp[..n], u, &mut k2[..n]);
+    for i in 0..n {
+        tmp[i] = x[i] + 0.5 * h * k2[i];
+    }
+    plant.derivative(t + 0.5 * h, &tmp[..n], u, &mut k3[..n]);
+    for i in 0..n {
+        tmp[i] = x[i] + h * k3[i];
+    }
+    plant.derivative(t + h, &tmp[..n], u, &mut k4[..n]);
+    for i in 0..n {
+        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    }
+}
