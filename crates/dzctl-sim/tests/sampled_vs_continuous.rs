@@ -13,7 +13,7 @@ use std::time::Instant;
 use dzctl_core::{Controller, FilterPolicy, Mode, Options};
 use dzctl_sim::claims::metrics_config;
 use dzctl_sim::metrics::{Metrics, MetricsAccumulator};
-use dzctl_sim::plant::{rk4_held, true_deltas, Plant};
+use dzctl_sim::plant::{rk4_held, true_deltas};
 use dzctl_sim::record::{Row, Sink, Trace};
 use dzctl_sim::run::{run_continuous, run_sampled};
 use dzctl_sim::scenario::{Scenario, StartPolicy};
