@@ -88,7 +88,8 @@ pub fn signals(
     // eq. (67)
     let (t1, neg_f1a, f1a_clamped) = t1(p, k, os.g_1, e1, yd_dot);
     // eq. (76)
-    let dt1f = (t1 - t1f) / p.tau_t1;
+    let inv_tau = 1.0 / p.tau_t1;
+    let dt1f = (t1 - t1f) * inv_tau;
     // eq. (75)
     let x2df = -s * t1f;
     // eq. (80), with de1/dt = dx̂1/dt − ẏ_d (eq. 59)
@@ -96,7 +97,8 @@ pub fn signals(
     // eq. (74)
     let e2 = obs.x2_hat - x2df;
     // eq. (85)
-    let u_nc = (-p.k_c2 * k.f_1a * k.f_1a * e2 + p.a_2 * obs.x2_hat - k.f_2c + dx2df) / p.b_m;
+    let inv_bm = 1.0 / p.b_m;
+    let u_nc = (-p.k_c2 * k.f_1a * k.f_1a * e2 + p.a_2 * obs.x2_hat - k.f_2c + dx2df) * inv_bm;
     ControllerSignals {
         e1,
         sat_e1: s,
