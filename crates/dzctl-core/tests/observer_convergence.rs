@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{case2, closed_loop, pack, rk4, unpack, Reactor, N_CL};
+use common::{case2, closed_loop, pack, rk4, unpack, zero_init, Reactor, N_CL};
 use dzctl_core::{Drive, FilterPolicy, InitialState, LoopState, Params};
 
 /// A persistent open-loop input (L/min), within [0, 0.2].
@@ -98,10 +98,7 @@ fn observer_converges_exact_model() {
     let init = InitialState {
         x1_hat: x0[0] + 10.0 * eps,
         x2_hat: x0[1],
-        theta_hat: [0.0; 2],
-        t1f: 0.0,
-        z1: 0.0,
-        y_d: 0.0,
+        ..zero_init()
     };
     let t_end = 10.0;
     let run = simulate(&p, &plant, x0, init, u_mean, t_end, 1e-3);
@@ -167,14 +164,7 @@ fn x2_error_decays_at_rate_a2() {
     let plant = Reactor::new(0.0);
     let u_mean = 0.05;
     let x0 = [0.0, u_of(0.0, u_mean)];
-    let init = InitialState {
-        x1_hat: 0.0,
-        x2_hat: 0.0,
-        theta_hat: [0.0; 2],
-        t1f: 0.0,
-        z1: 0.0,
-        y_d: 0.0,
-    };
+    let init = zero_init();
     let run = simulate(&p, &plant, x0, init, u_mean, 1.0, 1e-3);
     let e0 = run.x2_bar[0];
     let mut worst = 0.0f64;
@@ -199,10 +189,7 @@ fn observer_converges_with_model_error() {
     let init = InitialState {
         x1_hat: x0[0] + 10.0 * eps,
         x2_hat: x0[1],
-        theta_hat: [0.0; 2],
-        t1f: 0.0,
-        z1: 0.0,
-        y_d: 0.0,
+        ..zero_init()
     };
     let t_end = 12.0;
     let run = simulate(&p, &plant, x0, init, u_mean, t_end, 1e-3);
@@ -263,10 +250,7 @@ fn observer_adapts_to_model_error_from_inside_band() {
     let init = InitialState {
         x1_hat: x0[0],
         x2_hat: x0[1],
-        theta_hat: [0.0; 2],
-        t1f: 0.0,
-        z1: 0.0,
-        y_d: 0.0,
+        ..zero_init()
     };
     let t_end = 12.0;
     let h = 1e-3;
