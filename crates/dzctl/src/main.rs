@@ -102,7 +102,17 @@ fn cmd_run(scenario: PathBuf, out: Option<PathBuf>, ts: Option<f64>) -> Result<(
     for c in &w.report.claims {
         println!("  [{}] {}", if c.holds { "holds" } else { "FAILS" }, c.id);
     }
-    let _ = w.summary;
+    let s = &w.summary;
+    match s.sample_time {
+        Some(ts) => println!(
+            "  sampled-data controller: {} samples of {ts}, {} faulty",
+            s.segments, s.faults
+        ),
+        None => println!(
+            "  integrator: {} steps, {} right-hand-side evaluations, {} segments",
+            s.stats.steps, s.stats.rhs_evals, s.segments
+        ),
+    }
     Ok(())
 }
 
