@@ -2,7 +2,7 @@
 
 use dzctl_core::Signals;
 use dzctl_sim::metrics::{Metrics, MetricsAccumulator, MetricsConfig};
-use dzctl_sim::record::{Row, Sink, Trace};
+use dzctl_sim::record::{CsvSink, Row, Sink, Trace};
 use std::f64::consts::PI;
 
 fn zero_signals() -> Signals {
@@ -204,6 +204,31 @@ fn csv_round_trip() {
     tr.write_csv(&p).unwrap();
     let back = Trace::read_csv(&p).unwrap();
     assert_eq!(back.names, tr.names);
+    // the streamed writer that `dzctl run` uses gives the same file
+    let mut sink = CsvSink::create(&dir.join("s.csv"), &["v", "c_bi"]).unwrap();
+    for i in 0..tr.len() {
+        let c = |n: &str| tr.column(n).unwrap()[i];
+        let mut s = zero_signals();
+        s.e1 = c("e1");
+        s.u = c("u");
+        s.theta_hat = [c("theta1"), c("theta2")];
+        sink.record(&Row {
+            t: c("t"),
+            x: &[c("x1"), c("x2")],
+            sig: &s,
+            r: c("r"),
+            delta1: c("delta1"),
+            delta2: c("delta2"),
+            neg_f1a: 1.5,
+            extras: &[c("v"), c("c_bi")],
+            closed: c("closed") > 0.5,
+        });
+    }
+    assert_eq!(sink.finish().unwrap(), tr.len());
+    assert_eq!(
+        std::fs::read_to_string(dir.join("s.csv")).unwrap(),
+        std::fs::read_to_string(&p).unwrap()
+    );
     assert_eq!(
         back.names[..15],
         dzctl_sim::record::BASE_COLUMNS.map(String::from)
