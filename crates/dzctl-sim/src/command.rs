@@ -2,11 +2,12 @@
 
 use crate::ph::PhModel;
 use crate::signal::{validate_table, Signal, SignalError};
+use crate::tagged::tagged_deserialize;
 use serde::{Deserialize, Serialize};
 
-/// How r(t) is given.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+/// How r(t) is given (in files: a table with `kind = "…"` and the variant's fields).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Command {
     /// Piecewise constant: `initial` until the first step, then each `[time, value]` from its time.
     Steps {
@@ -31,6 +32,27 @@ pub enum Command {
         a_tot: Signal,
     },
 }
+
+/// The file form of [`Command`], externally tagged (see [`crate::tagged`]).
+#[derive(Deserialize)]
+#[serde(remote = "Command", rename_all = "snake_case", deny_unknown_fields)]
+enum CommandDef {
+    Steps {
+        initial: f64,
+        #[serde(default)]
+        steps: Vec<[f64; 2]>,
+    },
+    Table {
+        t: Vec<f64>,
+        r: Vec<f64>,
+    },
+    Ph {
+        ph: PhModel,
+        a_tot: Signal,
+    },
+}
+
+tagged_deserialize!(Command, CommandDef, "command");
 
 impl Command {
     /// r(t).
@@ -88,7 +110,7 @@ impl Command {
             Command::Steps { initial, steps } => {
                 if !initial.is_finite() {
                     return Err(SignalError {
-                        field: "initial",
+                        field: "initial".into(),
                         message: format!("initial = {initial} is not finite"),
                     });
                 }
@@ -97,14 +119,16 @@ impl Command {
                 if steps.is_empty() {
                     Ok(())
                 } else {
-                    validate_table(&t, &v, "steps (times)", "steps (values)")
+                    validate_table(&t, &v, "steps", "steps")
                 }
             }
             Command::Table { t, r } => validate_table(t, r, "t", "r"),
             Command::Ph { ph, a_tot } => {
-                ph.validate()
-                    .map_err(|(field, message)| SignalError { field, message })?;
-                a_tot.validate()
+                ph.validate().map_err(|(field, message)| SignalError {
+                    field: format!("ph.{field}"),
+                    message,
+                })?;
+                a_tot.validate().map_err(|e| e.within("a_tot"))
             }
         }
     }

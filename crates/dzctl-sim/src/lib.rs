@@ -26,3 +26,4 @@ pub mod run;
 pub mod scenario;
 pub mod signal;
 pub mod sweep;
+mod tagged;

@@ -12,6 +12,7 @@ use crate::integrate::{Method, Tolerances};
 use crate::plant::reactor::VolumeModel;
 use crate::plant::{BatchReactor, MassSpringDamper, Plant};
 use crate::signal::Signal;
+use crate::tagged::{self, tagged_deserialize};
 
 /// A whole scenario as written in the file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -43,9 +44,9 @@ pub struct ScenarioFile {
     pub claims: ClaimsSpec,
 }
 
-/// The plant and its parameters.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+/// The plant and its parameters (in files: `[plant]` with `kind = "…"` and the variant's fields).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum PlantSpec {
     /// The batch reactor of eqs. (98)–(101).
     Reactor {
@@ -94,6 +95,40 @@ pub enum PlantSpec {
         x2_0: f64,
     },
 }
+
+/// The file form of [`PlantSpec`], externally tagged (see [`crate::tagged`]).
+#[derive(Deserialize)]
+#[serde(remote = "PlantSpec", rename_all = "snake_case", deny_unknown_fields)]
+enum PlantSpecDef {
+    Reactor {
+        tau_v: f64,
+        c_bi_mean: f64,
+        a_cbi: f64,
+        tau_cbi: f64,
+        v0: f64,
+        #[serde(default = "default_volume")]
+        volume: VolumeModel,
+        c_im: Option<f64>,
+        v_m: Option<f64>,
+        c_b0: f64,
+        q_bf0: f64,
+        #[serde(default = "zero_signal")]
+        delta_1a: Signal,
+        #[serde(default = "zero_signal")]
+        delta_2b: Signal,
+    },
+    MassSpringDamper {
+        mass: f64,
+        stiffness: f64,
+        damping: f64,
+        #[serde(default = "zero_signal")]
+        disturbance: Signal,
+        x1_0: f64,
+        x2_0: f64,
+    },
+}
+
+tagged_deserialize!(PlantSpec, PlantSpecDef, "plant");
 
 fn default_volume() -> VolumeModel {
     VolumeModel::Integrated
@@ -393,18 +428,7 @@ impl Scenario {
     /// # Errors
     /// A [`ScenarioError`] for syntax errors, unknown fields, wrong types and invalid values.
     pub fn from_toml_str(text: &str) -> Result<Self, ScenarioError> {
-        let file: ScenarioFile = toml::from_str(text).map_err(|e| {
-            let msg = e.message().to_string();
-            let loc = e
-                .span()
-                .map(|s| {
-                    let line = text[..s.start].matches('\n').count() + 1;
-                    format!("line {line}: ")
-                })
-                .unwrap_or_default();
-            serr("", format!("{loc}{msg}"))
-        })?;
-        Self::from_file(file)
+        Self::from_file(parse_file(text)?)
     }
 
     /// Reads, parses and validates a file; errors carry the file name.
@@ -557,6 +581,43 @@ impl Scenario {
     pub fn t_close(&self) -> f64 {
         self.file.open_loop.duration
     }
+}
+
+/// Parses a scenario file's text. Every error names the dotted path of the field (through tagged
+/// tables too, see [`crate::tagged`]) and, where the parser knows it, the line.
+///
+/// # Errors
+/// Syntax errors, unknown fields, wrong types, missing fields.
+pub fn parse_file(text: &str) -> Result<ScenarioFile, ScenarioError> {
+    let line_of = |span: Option<std::ops::Range<usize>>| {
+        span.map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1)
+    };
+    let de = toml::Deserializer::parse(text).map_err(|e| ScenarioError {
+        file: None,
+        field: String::new(),
+        message: match line_of(e.span()) {
+            Some(l) => format!("line {l}: {}", first_line(e.message())),
+            None => first_line(e.message()).to_string(),
+        },
+    })?;
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let (field, msg) = tagged::join(&e.path().to_string(), e.inner().message());
+        // Inside a tagged table the parser's span covers the whole table, not the field: the
+        // dotted path is then the precise location.
+        let message = match line_of(e.inner().span()) {
+            Some(l) if !tagged::is_nested(e.inner().message()) => format!("{msg} (line {l})"),
+            _ => msg,
+        };
+        ScenarioError {
+            file: None,
+            field,
+            message,
+        }
+    })
+}
+
+fn first_line(s: &str) -> &str {
+    s.lines().next().unwrap_or("")
 }
 
 fn param_field(e: ParamError) -> ScenarioError {

@@ -2,9 +2,11 @@
 
 use serde::{Deserialize, Serialize};
 
-/// A scalar function of time.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+use crate::tagged::tagged_deserialize;
+
+/// A scalar function of time (in files: a table with `kind = "…"` and the variant's fields).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Signal {
     /// Always zero.
     Zero,
@@ -46,13 +48,52 @@ pub enum Signal {
     },
 }
 
+/// The file form of [`Signal`], externally tagged (see [`crate::tagged`]).
+#[derive(Deserialize)]
+#[serde(remote = "Signal", rename_all = "snake_case", deny_unknown_fields)]
+enum SignalDef {
+    Zero,
+    Constant {
+        value: f64,
+    },
+    Sine {
+        #[serde(default)]
+        offset: f64,
+        amplitude: f64,
+        period: f64,
+        #[serde(default)]
+        phase: f64,
+    },
+    SmoothRamp {
+        t_start: f64,
+        t_end: f64,
+        from: f64,
+        to: f64,
+    },
+    Table {
+        t: Vec<f64>,
+        value: Vec<f64>,
+    },
+}
+
+tagged_deserialize!(Signal, SignalDef, "signal");
+
 /// A signal that cannot be used, with the reason.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SignalError {
-    /// Which part of the signal.
-    pub field: &'static str,
+    /// Dotted path of the offending field inside the signal (or command), e.g. `a_tot.t_end`.
+    pub field: String,
     /// What is wrong.
     pub message: String,
+}
+
+impl SignalError {
+    /// The same error one level down: `field` becomes `prefix.field`.
+    #[must_use]
+    pub fn within(mut self, prefix: &str) -> Self {
+        self.field = format!("{prefix}.{}", self.field);
+        self
+    }
 }
 
 impl Signal {
@@ -103,13 +144,18 @@ impl Signal {
     /// Non-finite values, a non-positive period, `t_end ≤ t_start`, or a table that is empty,
     /// of mismatched lengths or not strictly increasing in time.
     pub fn validate(&self) -> Result<(), SignalError> {
-        let err = |field, message: String| Err(SignalError { field, message });
+        let err = |field: &str, message: String| {
+            Err(SignalError {
+                field: field.into(),
+                message,
+            })
+        };
         let fin = |field: &'static str, v: f64| -> Result<(), SignalError> {
             if v.is_finite() {
                 Ok(())
             } else {
                 Err(SignalError {
-                    field,
+                    field: field.into(),
                     message: format!("{field} = {v} is not finite"),
                 })
             }
@@ -167,13 +213,13 @@ pub fn validate_table(
 ) -> Result<(), SignalError> {
     if t.is_empty() {
         return Err(SignalError {
-            field: t_name,
+            field: t_name.into(),
             message: format!("{t_name} is empty"),
         });
     }
     if t.len() != v.len() {
         return Err(SignalError {
-            field: v_name,
+            field: v_name.into(),
             message: format!(
                 "{t_name} has {} entries but {v_name} has {}",
                 t.len(),
@@ -184,19 +230,19 @@ pub fn validate_table(
     for (i, (&ti, &vi)) in t.iter().zip(v).enumerate() {
         if !ti.is_finite() {
             return Err(SignalError {
-                field: t_name,
+                field: t_name.into(),
                 message: format!("{t_name}[{i}] = {ti} is not finite"),
             });
         }
         if !vi.is_finite() {
             return Err(SignalError {
-                field: v_name,
+                field: v_name.into(),
                 message: format!("{v_name}[{i}] = {vi} is not finite"),
             });
         }
         if i > 0 && ti <= t[i - 1] {
             return Err(SignalError {
-                field: t_name,
+                field: t_name.into(),
                 message: format!(
                     "{t_name} must be strictly increasing: {t_name}[{i}] = {ti} follows {}",
                     t[i - 1]

@@ -154,3 +154,58 @@ fn file_errors_carry_the_file_name() {
     let e = Scenario::load(std::path::Path::new("/nonexistent/x.toml")).unwrap_err();
     assert!(e.to_string().starts_with("/nonexistent/x.toml: "), "{e}");
 }
+
+/// Wrong types inside tagged tables (the plant, the command, a signal) name the whole dotted path
+/// and the value, not the table header.
+#[test]
+fn wrong_types_inside_tagged_tables_name_the_field() {
+    for (key, line, field, value) in [
+        ("tau_v", "tau_v = \"0.1\"", "plant.tau_v", "\"0.1\""),
+        ("k_w", "k_w = \"x\"", "command.ph.k_w", "\"x\""),
+        ("t_end", "t_end = \"10\"", "command.a_tot.t_end", "\"10\""),
+        (
+            "delta_1a",
+            "delta_1a = { kind = \"sine\", amplitude = \"a\", period = 1.0 }",
+            "plant.delta_1a.amplitude",
+            "\"a\"",
+        ),
+    ] {
+        let e = err(&with_line(CASE2, key, line));
+        assert_eq!(e.field, field, "{e}");
+        assert!(e.message.contains(value), "the value is named: {e}");
+        assert!(
+            !e.message.contains("line 6"),
+            "no misleading table-header line: {e}"
+        );
+    }
+}
+
+/// Unknown keys are errors in every variant of a tagged table, unit variants included.
+#[test]
+fn unknown_keys_in_tagged_tables_are_errors() {
+    let e = err(&with_line(
+        CASE2,
+        "delta_1a",
+        "delta_1a = { kind = \"zero\", value = 0.5 }",
+    ));
+    assert_eq!(e.field, "plant.delta_1a", "{e}");
+    let e = err(&CASE2.replace("k_w = 1.0e-14", "k_w = 1.0e-14\nk_x = 1.0"));
+    assert_eq!(e.field, "command.ph.k_x", "{e}");
+    assert!(e.message.contains("unknown field"), "{e}");
+    let e = err(&with_line(
+        CASE2,
+        "delta_1a",
+        "delta_1a = { kind = \"bogus\" }",
+    ));
+    assert_eq!(e.field, "plant.delta_1a.kind", "{e}");
+    assert!(e.message.contains("bogus"), "{e}");
+}
+
+/// Validation errors of nested tables carry their full path.
+#[test]
+fn nested_validation_errors_carry_the_full_path() {
+    let e = err(&with_line(CASE2, "k_w", "k_w = -1.0"));
+    assert_eq!(e.field, "command.ph.k_w", "{e}");
+    let e = err(&with_line(CASE2, "t_end", "t_end = 1.0"));
+    assert_eq!(e.field, "command.a_tot.t_end", "{e}");
+}
