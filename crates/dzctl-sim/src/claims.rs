@@ -20,10 +20,107 @@ pub struct Claim {
     pub value: f64,
     /// The bound it is compared with.
     pub bound: f64,
-    /// Whether the claim holds in this run.
+    /// Whether the claim was measured and holds in this run (false when it fails and when it
+    /// was not evaluated: see [`Claim::status`]).
     pub holds: bool,
-    /// Why it does not hold (empty when it does).
+    /// Holds, fails, or not evaluated (its window had no data).
+    pub status: Status,
+    /// Why it does not hold, or why it was not evaluated (empty when it holds).
     pub why: Vec<String>,
+}
+
+/// The verdict on one claim.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum Status {
+    /// Measured, and it holds.
+    Holds,
+    /// Measured, and it does not hold.
+    Fails,
+    /// The data the claim is judged on is missing (an empty window, every sample faulty):
+    /// nothing is said about it.
+    NotEvaluated,
+}
+
+impl Status {
+    /// As written in reports.
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Holds => "holds",
+            Status::Fails => "fails",
+            Status::NotEvaluated => "not evaluated",
+        }
+    }
+}
+
+/// What a run's data can and cannot support: faults, non-finite values, empty windows.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+pub struct RunHealth {
+    /// Rows recorded.
+    pub rows: usize,
+    /// Controller samples whose output did not come from the law (held or fallback input).
+    pub faulty_samples: usize,
+    /// Rows recorded at such samples (left out of every claim's window).
+    pub faulty_rows: usize,
+    /// Rows with a non-finite value.
+    pub nonfinite_rows: usize,
+    /// Rows where −f_1a fell below its floor in the division of eq. (67).
+    pub f1a_clamped_rows: usize,
+    /// Windows of the claims that hold no data, in words.
+    pub empty_windows: Vec<String>,
+}
+
+impl RunHealth {
+    /// True when nothing limits what the claims can say.
+    #[must_use]
+    pub fn is_clean(&self) -> bool {
+        self.faulty_samples == 0
+            && self.nonfinite_rows == 0
+            && self.f1a_clamped_rows == 0
+            && self.empty_windows.is_empty()
+    }
+}
+
+/// The data windows claims are judged on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Window {
+    /// Every row from the law.
+    Run,
+    /// Closed loop, rows from the law.
+    Closed,
+    /// Closed loop from `t_close + settle_time`, rows from the law.
+    Settled,
+    /// The last quarter of the run.
+    Late,
+}
+
+impl Window {
+    /// Why the window cannot support a claim, if it cannot.
+    fn missing(self, m: &Metrics) -> Option<String> {
+        match self {
+            Window::Run if m.rows - m.faulty_rows == 0 => {
+                Some("no row of the run has an output from the control law".into())
+            }
+            Window::Closed if m.closed_rows < 2 || m.closed_time <= 0.0 => Some(format!(
+                "the closed loop (from t = {}) holds {} row(s) from the control law over {} time units:                  nothing to judge",
+                g(m.t_close),
+                m.closed_rows,
+                g(m.closed_time)
+            )),
+            Window::Settled if m.settled_rows == 0 => Some(format!(
+                "the settled window (closed loop from t = {} to the end at t = {}) holds no row from                  the control law: the horizon ends before the settling time, or every sample was faulty",
+                g(m.t_settled),
+                g(m.t_end)
+            )),
+            Window::Late if m.late_rows < 2 => Some(format!(
+                "the last quarter of the run holds {} row(s): θ̂'s late change is not measured",
+                m.late_rows
+            )),
+            _ => None,
+        }
+    }
 }
 
 /// One sufficient condition of the theorems, as reported.
@@ -69,6 +166,8 @@ pub struct ClaimsReport {
     pub sample_time: Option<f64>,
     /// The theorems' sufficient conditions.
     pub conditions: Vec<ConditionEntry>,
+    /// What the run's data can support.
+    pub health: RunHealth,
     /// The claims.
     pub claims: Vec<Claim>,
     /// The metrics behind them.
@@ -79,7 +178,13 @@ impl ClaimsReport {
     /// Number of claims that hold.
     #[must_use]
     pub fn holding(&self) -> usize {
-        self.claims.iter().filter(|c| c.holds).count()
+        self.count(Status::Holds)
+    }
+
+    /// Number of claims with `status`.
+    #[must_use]
+    pub fn count(&self, status: Status) -> usize {
+        self.claims.iter().filter(|c| c.status == status).count()
     }
 }
 
@@ -95,6 +200,25 @@ pub fn metrics_config(sc: &Scenario) -> MetricsConfig {
         u_max: sc.params.u_max,
         chatter_amplitude: sc.file.claims.chatter_amplitude,
         horizon: sc.file.simulation.horizon,
+        saturation_tolerance: sc.file.claims.saturation_tolerance
+            * (sc.params.u_max - sc.params.u_min),
+    }
+}
+
+/// The run health a run's metrics show.
+#[must_use]
+pub fn health(m: &Metrics) -> RunHealth {
+    let empty_windows = [Window::Run, Window::Closed, Window::Settled, Window::Late]
+        .into_iter()
+        .filter_map(|w| w.missing(m))
+        .collect();
+    RunHealth {
+        rows: m.rows,
+        faulty_samples: m.faulty_samples,
+        faulty_rows: m.faulty_rows,
+        nonfinite_rows: m.nonfinite_rows,
+        f1a_clamped_rows: m.f1a_clamped_rows,
+        empty_windows,
     }
 }
 
@@ -160,20 +284,38 @@ pub fn evaluate(sc: &Scenario, m: &Metrics) -> ClaimsReport {
     let track_why = tracking_reasons(sc, m, p, &conds);
     let mut claims = Vec::new();
     let mut push = |id: &str,
+                    windows: &[Window],
                     statement: &str,
                     measured: String,
                     value: f64,
                     bound: f64,
                     holds: bool,
                     why: Vec<String>| {
+        let missing: Vec<String> = windows.iter().filter_map(|w| w.missing(m)).collect();
+        let (status, why) = if !missing.is_empty() {
+            (Status::NotEvaluated, missing)
+        } else if holds {
+            (Status::Holds, Vec::new())
+        } else {
+            (Status::Fails, why)
+        };
         claims.push(Claim {
             id: id.into(),
             statement: statement.into(),
-            measured,
-            value,
+            measured: if status == Status::NotEvaluated {
+                "not evaluated: no data".into()
+            } else {
+                measured
+            },
+            value: if status == Status::NotEvaluated {
+                f64::NAN
+            } else {
+                value
+            },
             bound,
-            holds,
-            why: if holds { Vec::new() } else { why },
+            holds: status == Status::Holds,
+            status,
+            why,
         });
     };
 
@@ -181,6 +323,7 @@ pub fn evaluate(sc: &Scenario, m: &Metrics) -> ClaimsReport {
     let holds = m.max_abs_x1_bar <= eps * slack;
     push(
         "observer_x1_band",
+        &[Window::Run],
         "x̄1 = x̂1 − x1 stays in [−ε, ε] (Theorem 1 Tii; Section 5, Figure 2b)",
         format!(
             "max |x̄1| = {} over the run (ε = {}); outside the band {:.2}% of the time",
@@ -206,6 +349,7 @@ pub fn evaluate(sc: &Scenario, m: &Metrics) -> ClaimsReport {
     let dist = (lo - xlo).max(xhi - hi).max(0.0);
     push(
         "observer_x2_set",
+        &[Window::Settled],
         "x̄2 = x̂2 − x2 converges to [min δ2/a_2, max δ2/a_2] (Theorem 1 Tiii)",
         format!(
             "after t = {}: x̄2 in [{}, {}]; the set is [{}, {}] (width {}); largest excursion beyond it {}",
@@ -238,6 +382,7 @@ pub fn evaluate(sc: &Scenario, m: &Metrics) -> ClaimsReport {
     };
     push(
         "tracking_e1_converges",
+        &[Window::Settled],
         "e1 = x̂1 − y_d converges to [−ε, ε] and stays (Theorem 2)",
         format!(
             "max |e1| after t = {} is {} (ε = {}); {entry}",
@@ -253,6 +398,7 @@ pub fn evaluate(sc: &Scenario, m: &Metrics) -> ClaimsReport {
     let holds = m.max_abs_e1_closed <= eps * slack;
     push(
         "tracking_e1_always",
+        &[Window::Closed],
         "e1 remains in [−ε, ε] from the loop closure on (Section 5, Figures 3c,d and 4c,d)",
         format!(
             "max |e1| from the closure = {}; outside the band {:.2}% of the closed loop",
@@ -279,6 +425,7 @@ pub fn evaluate(sc: &Scenario, m: &Metrics) -> ClaimsReport {
     let holds = finite && m.theta_late_change <= late_bound;
     push(
         "theta_bounded",
+        &[Window::Late],
         "θ̂ remains bounded, with no excessive increase (Theorem 1 Ti)",
         format!(
             "θ̂ moved by {} in all, {} over the last quarter of the run; final θ̂ = [{}, {}]",
@@ -303,6 +450,7 @@ pub fn evaluate(sc: &Scenario, m: &Metrics) -> ClaimsReport {
     let holds = finite && change <= theta_tol;
     push(
         "theta_constant",
+        &[Window::Run],
         "θ̂ stays at its initial value, since f_v1 = 0 throughout (Section 5)",
         format!(
             "max |θ̂ − θ̂(t0)| = [{}, {}]",
@@ -323,6 +471,7 @@ pub fn evaluate(sc: &Scenario, m: &Metrics) -> ClaimsReport {
     let holds = m.u_reversal_rate <= cl.chatter_max_rate;
     push(
         "no_chattering",
+        &[Window::Closed],
         "the input shows no chattering (Section 5, Conclusions)",
         format!(
             "{} reversals of u larger than {}% of the input range in closed loop ({} per time unit); total variation of u {}",
@@ -356,6 +505,7 @@ pub fn evaluate(sc: &Scenario, m: &Metrics) -> ClaimsReport {
     );
     push(
         "few_saturation",
+        &[Window::Closed],
         "only a few moments of input saturation (Section 5, Figures 3e,f and 4e,f)",
         format!(
             "u_nc outside the limits {:.2}% of the closed loop, {} episodes",
@@ -373,6 +523,7 @@ pub fn evaluate(sc: &Scenario, m: &Metrics) -> ClaimsReport {
     let holds = m.max_abs_tracking_settled <= bound * slack;
     push(
         "x1_tracking_small",
+        &[Window::Settled],
         "x1 − y_d stays in a small set, since |x̄1| ≤ ε and |e1| ≤ ε give |x1 − y_d| ≤ 2ε (Section 5, Figures 3g and 4g)",
         format!(
             "max |x1 − y_d| after t = {} is {} (bound {}); IAE {}",
@@ -401,6 +552,7 @@ pub fn evaluate(sc: &Scenario, m: &Metrics) -> ClaimsReport {
         description: sc.file.description.clone(),
         sample_time: sc.file.simulation.sample_time,
         conditions: conds.into_iter().map(ConditionEntry::from).collect(),
+        health: health(m),
         claims,
         metrics: m.clone(),
     }
@@ -443,11 +595,18 @@ pub fn to_markdown(r: &ClaimsReport) -> String {
         "\nTheorem 2's proof covers moments without input saturation only. A failed condition \
          means the guarantee does not apply; the simulation still runs.\n"
     );
+    write_health(&mut s, &r.health);
+    let not_evaluated = r.count(Status::NotEvaluated);
     let _ = writeln!(
         s,
-        "## Claims ({} of {} hold)\n\n| claim | measured | holds |\n|---|---|---|",
+        "## Claims ({} of {} hold{})\n\n| claim | measured | holds |\n|---|---|---|",
         r.holding(),
-        r.claims.len()
+        r.claims.len(),
+        if not_evaluated > 0 {
+            format!(", {not_evaluated} not evaluated")
+        } else {
+            String::new()
+        }
     );
     for c in &r.claims {
         let _ = writeln!(
@@ -455,13 +614,23 @@ pub fn to_markdown(r: &ClaimsReport) -> String {
             "| {} | {} | {} |",
             c.statement,
             c.measured,
-            if c.holds { "yes" } else { "**no**" }
+            match c.status {
+                Status::Holds => "yes",
+                Status::Fails => "**no**",
+                Status::NotEvaluated => "*not evaluated*",
+            }
         );
     }
-    let failing: Vec<&Claim> = r.claims.iter().filter(|c| !c.holds).collect();
-    if !failing.is_empty() {
-        let _ = writeln!(s, "\n## Why claims fail\n");
-        for c in failing {
+    for (status, title) in [
+        (Status::Fails, "Why claims fail"),
+        (Status::NotEvaluated, "Why claims were not evaluated"),
+    ] {
+        let listed: Vec<&Claim> = r.claims.iter().filter(|c| c.status == status).collect();
+        if listed.is_empty() {
+            continue;
+        }
+        let _ = writeln!(s, "\n## {title}\n");
+        for c in listed {
             let _ = writeln!(s, "- **{}**", c.id);
             for w in &c.why {
                 let _ = writeln!(s, "  - {w}");
@@ -469,4 +638,45 @@ pub fn to_markdown(r: &ClaimsReport) -> String {
         }
     }
     s
+}
+
+fn write_health(s: &mut String, h: &RunHealth) {
+    use std::fmt::Write;
+    let _ = writeln!(s, "## Run health\n");
+    let _ = writeln!(
+        s,
+        "| check | value |\n|---|---|\n| rows recorded | {} |\n| faulty controller samples (input held or fallback) | {} |\n\
+         | rows at faulty samples (left out of every claim) | {} |\n| rows with a non-finite value | {} |\n\
+         | rows with −f_1a below its floor | {} |",
+        h.rows, h.faulty_samples, h.faulty_rows, h.nonfinite_rows, h.f1a_clamped_rows
+    );
+    if h.is_clean() {
+        let _ = writeln!(
+            s,
+            "\nEvery window the claims are judged on holds data from the control law.\n"
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "\n**The claims below are limited by this run's data:**\n"
+        );
+        if h.faulty_samples > 0 {
+            let _ = writeln!(
+                s,
+                "- {} controller sample(s) were faulty: the input did not come from the law there",
+                h.faulty_samples
+            );
+        }
+        if h.f1a_clamped_rows > 0 {
+            let _ = writeln!(
+                s,
+                "- −f_1a fell below its floor in {} row(s): the law divided by the floor",
+                h.f1a_clamped_rows
+            );
+        }
+        for w in &h.empty_windows {
+            let _ = writeln!(s, "- {w}");
+        }
+        let _ = writeln!(s);
+    }
 }

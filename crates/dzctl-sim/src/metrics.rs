@@ -24,6 +24,9 @@ pub struct MetricsConfig {
     pub chatter_amplitude: f64,
     /// Final time; θ̂'s growth over the last quarter of the run tells whether it levels off.
     pub horizon: f64,
+    /// u_nc counts as saturated only beyond the limits by more than this (absolute, in input
+    /// units): round-off of the law near a limit is not saturation.
+    pub saturation_tolerance: f64,
 }
 
 /// Measured figures of one run.
@@ -88,6 +91,19 @@ pub struct Metrics {
     pub nonfinite_rows: usize,
     /// Rows where −f_1a fell below the floor.
     pub f1a_clamped_rows: usize,
+    /// Rows in the closed loop whose controller output came from the law (the window of the
+    /// closed-loop claims).
+    pub closed_rows: usize,
+    /// Closed-loop time covered by those rows.
+    pub closed_time: f64,
+    /// Rows in the settled window (closed loop, from `t_settled` on, output from the law).
+    pub settled_rows: usize,
+    /// Rows in the last quarter of the run (the window of θ̂'s late change).
+    pub late_rows: usize,
+    /// Controller samples whose output did not come from the law (held or fallback input).
+    pub faulty_samples: usize,
+    /// Rows recorded at a faulty sample; they are left out of every claim's window.
+    pub faulty_rows: usize,
 }
 
 /// Streaming accumulator of [`Metrics`].
@@ -108,6 +124,8 @@ pub struct MetricsAccumulator {
     extreme: f64,
     dir: i8,
     first_closed: bool,
+    /// The previous row was faulty: the interval up to this row is not counted.
+    after_fault: bool,
 }
 
 fn widen(r: &mut [f64; 2], v: f64) {
@@ -149,6 +167,7 @@ impl MetricsAccumulator {
             extreme: 0.0,
             dir: 0,
             first_closed: true,
+            after_fault: false,
         }
     }
 
@@ -158,6 +177,7 @@ impl MetricsAccumulator {
         let mut m = self.m.clone();
         let total = m.t_end.max(f64::MIN_POSITIVE);
         m.x1_bar_outside_fraction = self.x1_outside_time / total;
+        m.closed_time = self.closed_time;
         if self.closed_time > 0.0 {
             m.e1_outside_fraction = self.e1_outside_time / self.closed_time;
             m.saturation_fraction = self.sat_time / self.closed_time;
@@ -174,8 +194,22 @@ impl Sink for MetricsAccumulator {
         let m = &mut self.m;
         m.rows += 1;
         m.t_end = row.t;
-        let dt = self.prev_t.map_or(0.0, |p| row.t - p);
+        m.faulty_samples += row.faults;
+        let dt = if self.after_fault {
+            0.0
+        } else {
+            self.prev_t.map_or(0.0, |p| row.t - p)
+        };
         self.prev_t = Some(row.t);
+        // A row whose controller output did not come from the law (a guarded fault) is not data
+        // about the controller: it is counted and left out of every window below.
+        if row.faulty {
+            m.faulty_rows += 1;
+            self.prev_u = None;
+            self.after_fault = true;
+            return;
+        }
+        self.after_fault = false;
         let finite = [
             s.x1_hat, s.x2_hat, s.e1, s.e2, s.u, s.u_nc, s.t1, s.t1f, row.x[0], row.x[1],
         ]
@@ -200,6 +234,7 @@ impl Sink for MetricsAccumulator {
         }
         m.theta_final = s.theta_hat;
         if row.t >= 0.75 * c.horizon {
+            m.late_rows += 1;
             let late = *self.theta_late.get_or_insert(s.theta_hat);
             m.theta_late_change = (s.theta_hat[0] - late[0])
                 .abs()
@@ -208,6 +243,7 @@ impl Sink for MetricsAccumulator {
         widen(&mut m.neg_f1a_range, row.neg_f1a);
         let settled = row.closed && row.t >= m.t_settled;
         if settled {
+            m.settled_rows += 1;
             let x2_bar = s.x2_hat - row.x[1];
             widen(&mut m.x2_bar_settled, x2_bar);
             m.max_abs_x2_bar_settled = m.max_abs_x2_bar_settled.max(x2_bar.abs());
@@ -227,6 +263,7 @@ impl Sink for MetricsAccumulator {
             dt
         };
         self.closed_time += dt;
+        m.closed_rows += 1;
         widen(&mut m.r_closed_range, row.r);
         m.max_abs_e1_closed = m.max_abs_e1_closed.max(s.e1.abs());
         if s.e1.abs() > c.eps {
@@ -235,13 +272,15 @@ impl Sink for MetricsAccumulator {
         }
         m.iae_e1 += s.e1.abs() * dt;
         m.iae_tracking += (row.x[0] - s.y_d).abs() * dt;
-        if s.saturated {
+        let saturated =
+            s.u_nc < c.u_min - c.saturation_tolerance || s.u_nc > c.u_max + c.saturation_tolerance;
+        if saturated {
             self.sat_time += dt;
             if !self.was_saturated {
                 m.saturation_episodes += 1;
             }
         }
-        self.was_saturated = s.saturated;
+        self.was_saturated = saturated;
         // chattering: reversals with hysteresis
         let amp = c.chatter_amplitude * (c.u_max - c.u_min);
         if let Some(pu) = self.prev_u {

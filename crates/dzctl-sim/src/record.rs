@@ -25,6 +25,13 @@ pub struct Row<'a> {
     pub extras: &'a [f64],
     /// The loop is closed.
     pub closed: bool,
+    /// Controller samples since the previous row (this row's included) whose output did not
+    /// come from the control law (a guarded fault: the input was held or fell back); always 0 in
+    /// continuous runs.
+    pub faults: usize,
+    /// This row's own sample was faulty: its signals are the guarded output (u held or fallback,
+    /// other signals possibly non-finite), not the law's.
+    pub faulty: bool,
 }
 
 /// Receives rows in time order.

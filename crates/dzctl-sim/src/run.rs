@@ -1,10 +1,9 @@
 //! Running a scenario: plant, observer and controller integrated as one ODE (continuous), or
 //! the plant integrated between samples of the sampled-data controller (zero-order hold).
 
-use std::fmt;
-
 use dzctl_core::{
-    Controller, Drive, FilterPolicy, Inputs, LoopState, Mode, Options, Params, Signals, N_STATES,
+    Controller, Drive, FilterPolicy, Inputs, LoopState, Mode, Options, ParamError, Params, Signals,
+    N_STATES,
 };
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
@@ -36,34 +35,32 @@ pub struct RunSummary {
 }
 
 /// A run that could not finish.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum RunError {
     /// The integrator failed in the segment starting at `t0`.
+    #[error("integration failed in the segment from t = {t0}: {source}")]
     Integrate {
         /// Start of the failing segment.
         t0: f64,
         /// The integrator's error.
+        #[source]
         source: IntegrateError,
     },
     /// The controller could not be built.
-    Controller(String),
+    #[error("controller: {0}")]
+    Controller(#[from] ParamError),
+    /// A plant state or a recorded signal became non-finite: the run diverged.
+    #[error("the run diverged at t = {t}: {what} = {value} is not finite")]
+    NonFinite {
+        /// Time of the first non-finite value.
+        t: f64,
+        /// Its column.
+        what: &'static str,
+        /// The value.
+        value: f64,
+    },
 }
-
-impl fmt::Display for RunError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            RunError::Integrate { t0, source } => {
-                write!(
-                    f,
-                    "integration failed in the segment from t = {t0}: {source}"
-                )
-            }
-            RunError::Controller(m) => write!(f, "controller: {m}"),
-        }
-    }
-}
-
-impl std::error::Error for RunError {}
 
 /// Runs a scenario: sampled-data when `simulation.sample_time` is set, continuous otherwise.
 ///
@@ -77,17 +74,34 @@ pub fn run(sc: &Scenario, sink: &mut dyn Sink) -> Result<RunSummary, RunError> {
 }
 
 /// Plant + observer + controller as one ODE.
+///
+/// Inside one segment `[a, b]` the time-dependent inputs (command, plant forcing) are evaluated at
+/// `min(t, b⁻)`, the largest float below `b`: a jump scheduled at `b` belongs to the next segment
+/// (its left limit is used up to `b`), so it cannot leak into this one when the solver evaluates
+/// the right-hand side at the segment's end.
 struct LoopOde<'a> {
     plant: &'a dyn Plant,
     p: &'a Params,
     cmd: PreparedCommand<'a>,
     drive: Drive,
     n: usize,
+    /// `b⁻` of the segment.
+    t_hi: f64,
+}
+
+/// The largest float below `b` (`b` itself for 0 and non-finite `b`).
+fn just_below(b: f64) -> f64 {
+    if b.is_finite() && b > 0.0 {
+        f64::from_bits(b.to_bits() - 1)
+    } else {
+        b
+    }
 }
 
 impl LoopOde<'_> {
     /// The derivative, the signals and the command r at (t, y).
     fn signals(&self, t: f64, y: &[f64]) -> (LoopState, Signals, f64) {
+        let t = t.min(self.t_hi);
         let x1 = y[0];
         let ctrl: &[f64; N_STATES] = y[self.n..self.n + N_STATES]
             .try_into()
@@ -112,7 +126,7 @@ impl OdeSystem for LoopOde<'_> {
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
         let (d, sig, _) = self.signals(t, y);
         self.plant
-            .derivative(t, &y[..self.n], sig.u, &mut dy[..self.n]);
+            .derivative(t.min(self.t_hi), &y[..self.n], sig.u, &mut dy[..self.n]);
         dy[self.n..].copy_from_slice(&d.to_array());
     }
 }
@@ -172,7 +186,47 @@ impl OutputGrid {
 /// (8 MiB of output times at most; each chunk restarts the integrator).
 const OUTPUT_CHUNK: usize = 1 << 20;
 
-/// Sends one row: the plant's true δ1, δ2 and extras are computed here.
+/// The first non-finite plant state, with its name.
+fn plant_nonfinite(x: &[f64]) -> Option<(&'static str, f64)> {
+    const PLANT: [&str; 4] = ["x1", "x2", "x3", "x4"];
+    x.iter()
+        .enumerate()
+        .find(|(_, v)| !v.is_finite())
+        .map(|(i, &v)| (PLANT.get(i).copied().unwrap_or("plant state"), v))
+}
+
+/// The first non-finite value of a row, with its column.
+fn first_nonfinite(x: &[f64], sig: &Signals) -> Option<(&'static str, f64)> {
+    if let Some(bad) = plant_nonfinite(x) {
+        return Some(bad);
+    }
+    [
+        ("x1_hat", sig.x1_hat),
+        ("x2_hat", sig.x2_hat),
+        ("theta1", sig.theta_hat[0]),
+        ("theta2", sig.theta_hat[1]),
+        ("y_d", sig.y_d),
+        ("e1", sig.e1),
+        ("e2", sig.e2),
+        ("u_nc", sig.u_nc),
+        ("u", sig.u),
+        ("T1", sig.t1),
+        ("T1f", sig.t1f),
+        ("x2df", sig.x2df),
+    ]
+    .into_iter()
+    .find(|(_, v)| !v.is_finite())
+}
+
+/// Sends one row: the plant's true δ1, δ2 and extras are computed here. `faults` counts the
+/// faulty controller samples since the previous row, `faulty` tells whether this row's sample is
+/// one of them.
+///
+/// # Errors
+/// [`RunError::NonFinite`] when a plant state or a signal of the row is not finite (the row is
+/// still sent, so that a recording shows where the run diverged). At a faulty sample only the
+/// plant state and the applied input are checked: the guarded output flags its other signals.
+#[allow(clippy::too_many_arguments)]
 fn emit(
     sink: &mut dyn Sink,
     sc: &Scenario,
@@ -181,7 +235,9 @@ fn emit(
     sig: &Signals,
     r: f64,
     closed: bool,
-) {
+    faults: usize,
+    faulty: bool,
+) -> Result<(), RunError> {
     let plant = sc.plant.as_plant();
     let p = &sc.params;
     let (delta1, delta2) = true_deltas(plant, t, x, sig.u, p.a_2, p.b_m);
@@ -198,7 +254,19 @@ fn emit(
         neg_f1a: -plant.known(t, x[0]).f_1a,
         extras: &extras[..ne],
         closed,
+        faults,
+        faulty,
     });
+    let bad = if faulty {
+        let u_only = [("u", sig.u)].into_iter().find(|(_, v)| !v.is_finite());
+        plant_nonfinite(x).or(u_only)
+    } else {
+        first_nonfinite(x, sig)
+    };
+    match bad {
+        Some((what, value)) => Err(RunError::NonFinite { t, what, value }),
+        None => Ok(()),
+    }
 }
 
 /// The open-loop drive and what the filters do meanwhile.
@@ -222,6 +290,12 @@ pub fn run_continuous(sc: &Scenario, sink: &mut dyn Sink) -> Result<RunSummary, 
 }
 
 /// [`run_continuous`] with at most `chunk` output rows per integrator call.
+///
+/// Rows: the output grid `k·output_dt` (from integer indices) and the horizon. A grid time within
+/// `1e-9·output_dt` of a breakpoint (a command step, the loop closure, a kink of the plant's
+/// forcing) is taken to be that breakpoint, and a row at a breakpoint is the value *after* the
+/// jump: it is emitted by the segment that starts there, after the loop closure's bumpless start
+/// (right-continuous signals, as `r(t)` itself is).
 fn run_continuous_chunked(
     sc: &Scenario,
     sink: &mut dyn Sink,
@@ -239,6 +313,7 @@ fn run_continuous_chunked(
     let opts = SolverOptions::new(sim.method.into(), sc.tol);
     let bounds = segment_bounds(sc);
     let grid = OutputGrid::new(sim.horizon, sim.output_dt);
+    let snap = 1e-9 * sim.output_dt;
     let wants_rows = sink.wants_rows();
     let mut times = Vec::with_capacity(grid.len().min(chunk));
     let mut summary = RunSummary {
@@ -246,7 +321,8 @@ fn run_continuous_chunked(
         ..RunSummary::default()
     };
     let mut gi = 0usize;
-    for w in bounds.windows(2) {
+    let last = bounds.len().saturating_sub(2);
+    for (si, w) in bounds.windows(2).enumerate() {
         let (a, b) = (w[0], w[1]);
         let closed = a >= t_close;
         let drive = if closed {
@@ -255,15 +331,13 @@ fn run_continuous_chunked(
             open_loop_drive(sc)
         };
         let at_closure = closed && (a - t_close).abs() <= 1e-12 * sim.horizon.max(1.0);
-        if at_closure && t_close > 0.0 && sc.file.controller.start == StartPolicy::Bumpless {
-            {
-                let ctrl: &[f64; N_STATES] = y[n..]
-                    .try_into()
-                    .expect("state has N_STATES controller entries");
-                let mut ls = LoopState::from_array(ctrl);
-                ls.start_bumpless(p, y[0], &plant.known(a, y[0]));
-                y[n..].copy_from_slice(&ls.to_array());
-            }
+        if at_closure && sc.file.controller.start == StartPolicy::Bumpless {
+            let ctrl: &[f64; N_STATES] = y[n..]
+                .try_into()
+                .expect("state has N_STATES controller entries");
+            let mut ls = LoopState::from_array(ctrl);
+            ls.start_bumpless(p, y[0], &plant.known(a, y[0]));
+            y[n..].copy_from_slice(&ls.to_array());
         }
         let ode = LoopOde {
             plant,
@@ -271,39 +345,66 @@ fn run_continuous_chunked(
             cmd,
             drive,
             n,
+            t_hi: if si == last { b } else { just_below(b) },
+        };
+        // Rows of this segment: grid times in [a, b), and b itself in the last segment; a grid
+        // time within `snap` of a segment bound is that bound.
+        let in_segment = |t: f64| {
+            if si == last {
+                t <= b + snap
+            } else {
+                t < b - snap
+            }
         };
         let mut rows = 0usize;
         let mut stats = SegmentStats::default();
+        // rows at the segment's start
+        while wants_rows && gi < grid.len() && grid.at(gi) <= a + snap && in_segment(grid.at(gi)) {
+            let (_, sig, r) = ode.signals(a, &y);
+            emit(sink, sc, a, &y[..n], &sig, r, closed, 0, false)?;
+            rows += 1;
+            gi += 1;
+        }
         let mut t0 = a;
         loop {
-            // the next chunk of output times in (t0, b] (from t = 0 on in the first segment)
+            // the next chunk of output times in (t0, b)
             times.clear();
-            while wants_rows && gi < grid.len() && grid.at(gi) <= b && times.len() < chunk {
-                times.push(grid.at(gi));
+            while wants_rows && gi < grid.len() && in_segment(grid.at(gi)) && times.len() < chunk {
+                times.push(grid.at(gi).min(b));
                 gi += 1;
             }
-            let more = wants_rows && gi < grid.len() && grid.at(gi) <= b;
+            let more = wants_rows && gi < grid.len() && in_segment(grid.at(gi));
             let t1 = if more { times[times.len() - 1] } else { b };
             if t1 > t0 {
+                let mut bad = None;
                 let s = integrate_segment(&ode, &opts, t0, t1, &mut y, &times, |t, yy| {
                     let (_, sig, r) = ode.signals(t, yy);
-                    emit(sink, sc, t, &yy[..n], &sig, r, closed);
+                    if let Err(e) = emit(sink, sc, t, &yy[..n], &sig, r, closed, 0, false) {
+                        bad.get_or_insert(e);
+                    }
                     rows += 1;
                 })
                 .map_err(|source| RunError::Integrate { t0, source })?;
-                add_stats(&mut stats, &s);
-            } else {
-                // a row exactly at t0 (t = 0 of the first segment)
-                for &t in &times {
-                    let (_, sig, r) = ode.signals(t, &y);
-                    emit(sink, sc, t, &y[..n], &sig, r, closed);
-                    rows += 1;
+                if let Some(e) = bad {
+                    return Err(e);
                 }
+                add_stats(&mut stats, &s);
             }
             t0 = t1;
             if !more {
                 break;
             }
+        }
+        if let Some(i) = y.iter().position(|v| !v.is_finite()) {
+            return Err(RunError::NonFinite {
+                t: b,
+                what: if i < n {
+                    "plant state"
+                } else {
+                    "controller state"
+                },
+                value: y[i],
+            });
         }
         summary.rows += rows;
         summary.segments += 1;
@@ -326,8 +427,14 @@ fn add_stats(acc: &mut SegmentStats, s: &SegmentStats) {
 /// `simulation.plant_max_step`. Rows are recorded at the samples (every `output_dt/ts`-th one
 /// when `output_dt > ts`). Measurement noise (`sensor.noise_std`) is added to x1 at each sample.
 ///
+/// A sample time within `1e-9·ts` of a breakpoint (a command step, the loop closure) is taken to
+/// be that breakpoint, and the sample there sees the value after the jump, as in continuous runs.
+/// With `start = "bumpless"` the controller starts bumplessly at the closure, also when the loop
+/// is closed from t0.
+///
 /// # Errors
-/// [`RunError::Controller`] when the controller cannot be built.
+/// [`RunError::Controller`] when the controller cannot be built; [`RunError::NonFinite`] when
+/// the plant's state or a signal becomes non-finite.
 pub fn run_sampled(sc: &Scenario, ts: f64, sink: &mut dyn Sink) -> Result<RunSummary, RunError> {
     let plant = sc.plant.as_plant();
     let p = &sc.params;
@@ -335,41 +442,62 @@ pub fn run_sampled(sc: &Scenario, ts: f64, sink: &mut dyn Sink) -> Result<RunSum
     let sim = &sc.file.simulation;
     let cmd = sc.file.command.prepare();
     let t_close = sc.t_close();
+    let bumpless = sc.file.controller.start == StartPolicy::Bumpless;
     let opts = Options {
-        manual_filters: match sc.file.controller.start {
-            StartPolicy::Bumpless => FilterPolicy::Hold,
-            StartPolicy::FromT0 => FilterPolicy::Run,
+        manual_filters: if bumpless {
+            FilterPolicy::Hold
+        } else {
+            FilterPolicy::Run
         },
         ..Options::default()
     };
-    let mode = if t_close > 0.0 {
+    // A bumpless start from t0 is the manual→automatic switch at the first sample.
+    let mode = if t_close > 0.0 || bumpless {
         Mode::Manual {
-            u: sc.file.open_loop.u,
+            u: if t_close > 0.0 {
+                sc.file.open_loop.u
+            } else {
+                p.u_min
+            },
         }
     } else {
         Mode::Auto
     };
-    let mut ctrl = Controller::new(*p, sc.init, mode, opts)
-        .map_err(|e| RunError::Controller(e.to_string()))?;
+    let mut ctrl = Controller::new(*p, sc.init, mode, opts)?;
     let mut x = plant.initial_state();
     let noise = sc.file.sensor.noise_std;
-    let normal = Normal::new(0.0, noise.max(f64::MIN_POSITIVE))
-        .map_err(|e| RunError::Controller(e.to_string()))?;
+    let normal =
+        Normal::new(0.0, noise.max(f64::MIN_POSITIVE)).map_err(|_| RunError::NonFinite {
+            t: 0.0,
+            what: "sensor.noise_std",
+            value: noise,
+        })?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(sc.file.sensor.seed);
     let samples = (sim.horizon / ts + 1e-9).floor() as usize;
     let every = ((sim.output_dt / ts).round() as usize).max(1);
     let substeps = ((ts / sim.plant_max_step).ceil() as usize).max(1);
     let h = ts / substeps as f64;
+    let snap = 1e-9 * ts;
+    let mut marks = segment_bounds(sc);
+    marks.retain(|&b| b > 0.0);
+    let mut mark = 0usize;
     let mut summary = RunSummary {
         t_close,
         sample_time: Some(ts),
         ..RunSummary::default()
     };
+    let mut faults_since_row = 0usize;
     for k in 0..=samples {
-        let t = k as f64 * ts;
-        if t >= t_close - 1e-12 && matches!(ctrl.mode(), Mode::Manual { .. }) {
-            ctrl.set_mode(Mode::Auto)
-                .map_err(|e| RunError::Controller(e.to_string()))?;
+        let grid_t = k as f64 * ts;
+        while mark < marks.len() && marks[mark] < grid_t - snap {
+            mark += 1;
+        }
+        let t = match marks.get(mark) {
+            Some(&b) if (b - grid_t).abs() <= snap => b,
+            _ => grid_t,
+        };
+        if t >= t_close && matches!(ctrl.mode(), Mode::Manual { .. }) {
+            ctrl.set_mode(Mode::Auto)?;
         }
         let meas = if noise > 0.0 {
             x[0] + normal.sample(&mut rng)
@@ -381,19 +509,38 @@ pub fn run_sampled(sc: &Scenario, ts: f64, sink: &mut dyn Sink) -> Result<RunSum
         let out = ctrl.step(meas, r, known, if k == 0 { 0.0 } else { ts });
         if out.fault.is_some() {
             summary.faults += 1;
+            faults_since_row += 1;
         }
         let u = out.u();
         if k % every == 0 || k == samples {
             let mut sig = out.signals;
             sig.x1 = x[0];
             let closed = !matches!(out.mode, Mode::Manual { .. });
-            emit(sink, sc, t, &x[..n], &sig, r, closed);
+            emit(
+                sink,
+                sc,
+                t,
+                &x[..n],
+                &sig,
+                r,
+                closed,
+                faults_since_row,
+                out.fault.is_some(),
+            )?;
+            faults_since_row = 0;
             summary.rows += 1;
         }
         summary.segments += 1;
         if k < samples {
             for j in 0..substeps {
-                rk4_held(plant, t + j as f64 * h, &mut x[..n], u, h);
+                rk4_held(plant, grid_t + j as f64 * h, &mut x[..n], u, h);
+            }
+            if let Some((what, value)) = plant_nonfinite(&x[..n]) {
+                return Err(RunError::NonFinite {
+                    t: (k + 1) as f64 * ts,
+                    what,
+                    value,
+                });
             }
         }
     }

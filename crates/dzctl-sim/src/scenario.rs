@@ -322,6 +322,14 @@ pub struct ClaimsSpec {
     /// Relative slack on band membership (round-off of the integrator).
     #[serde(default = "default_band_slack")]
     pub band_slack: f64,
+    /// u_nc counts as saturated only beyond a limit by more than this fraction of
+    /// `u_max − u_min` (round-off of the law at a limit is not saturation).
+    #[serde(default = "default_sat_tolerance")]
+    pub saturation_tolerance: f64,
+}
+
+fn default_sat_tolerance() -> f64 {
+    1e-9
 }
 
 fn default_settle() -> f64 {
@@ -349,6 +357,7 @@ impl Default for ClaimsSpec {
             saturation_max_fraction: default_sat_fraction(),
             tracking_bound: None,
             band_slack: default_band_slack(),
+            saturation_tolerance: default_sat_tolerance(),
         }
     }
 }
@@ -495,27 +504,28 @@ impl Scenario {
         let s = &file.simulation;
         pos("simulation.horizon", s.horizon)?;
         pos("simulation.output_dt", s.output_dt)?;
-        pos("simulation.rtol", s.rtol)?;
         pos("simulation.atol", s.atol)?;
         pos("simulation.plant_max_step", s.plant_max_step)?;
-        if let Some(ts) = s.sample_time {
-            pos("simulation.sample_time", ts)?;
-            if ts > s.horizon {
-                return Err(serr(
-                    "simulation.sample_time",
-                    format!("sample_time = {ts} exceeds the horizon {}", s.horizon),
-                ));
-            }
-        }
-        if s.horizon / s.output_dt > 5.0e7 {
+        if !(s.rtol >= limits::MIN_RTOL && s.rtol < 1.0) {
             return Err(serr(
-                "simulation.output_dt",
+                "simulation.rtol",
                 format!(
-                    "output_dt = {} gives {:.0} rows over the horizon; at most 5e7",
-                    s.output_dt,
-                    s.horizon / s.output_dt
+                    "rtol = {} must lie in [{:e}, 1): below it the integrator works on round-off",
+                    s.rtol,
+                    limits::MIN_RTOL
                 ),
             ));
+        }
+        limits::grid("simulation.output_dt", "rows", s.horizon, s.output_dt)?;
+        if let Some(ts) = s.sample_time {
+            pos("simulation.sample_time", ts)?;
+            limits::grid(
+                "simulation.sample_time",
+                "controller samples",
+                s.horizon,
+                ts,
+            )?;
+            limits::plant_steps(s.horizon, ts, s.plant_max_step)?;
         }
         let ol = &file.open_loop;
         nonneg("open_loop.duration", ol.duration)?;
@@ -550,6 +560,7 @@ impl Scenario {
         nonneg("claims.chatter_max_rate", cl.chatter_max_rate)?;
         nonneg("claims.saturation_max_fraction", cl.saturation_max_fraction)?;
         nonneg("claims.band_slack", cl.band_slack)?;
+        nonneg("claims.saturation_tolerance", cl.saturation_tolerance)?;
         if let Some(b) = cl.tracking_bound {
             pos("claims.tracking_bound", b)?;
         }
@@ -616,8 +627,84 @@ pub fn parse_file(text: &str) -> Result<ScenarioFile, ScenarioError> {
     })
 }
 
+/// Reads a scenario file from a TOML tree (a sweep's edited base, a binding's dictionary); errors
+/// name the dotted path as [`parse_file`] does.
+///
+/// # Errors
+/// Unknown fields, wrong types, missing fields.
+pub fn file_from_value(v: toml::Value) -> Result<ScenarioFile, ScenarioError> {
+    serde_path_to_error::deserialize(v).map_err(|e| {
+        let (field, message) = tagged::join(&e.path().to_string(), e.inner().message());
+        ScenarioError {
+            file: None,
+            field,
+            message,
+        }
+    })
+}
+
 fn first_line(s: &str) -> &str {
     s.lines().next().unwrap_or("")
+}
+
+/// Bounds on the work one run may ask for and on degenerate grids, checked when a scenario is
+/// validated, before anything runs: every command (`run`, `reproduce`, `sweep`, `bench`,
+/// `sampling-study`, a sample time given on the command line) meets the same limits.
+pub mod limits {
+    use super::{serr, ScenarioError};
+
+    /// Fewest intervals of an output grid or of a sampled run over the horizon: fewer cannot show
+    /// the response, and the claims' windows would hold one or two rows.
+    pub const MIN_INTERVALS: f64 = 10.0;
+    /// Most rows of a run, and most controller samples of a sampled run.
+    pub const MAX_POINTS: f64 = 5.0e7;
+    /// Most RK4 steps of the plant in a sampled run (samples × sub-steps per sample).
+    pub const MAX_PLANT_STEPS: f64 = 2.0e8;
+    /// Smallest relative tolerance of the integrator.
+    pub const MIN_RTOL: f64 = 1e-14;
+
+    /// `horizon / step` intervals must lie in `[MIN_INTERVALS, MAX_POINTS]`.
+    pub(super) fn grid(
+        field: &str,
+        what: &str,
+        horizon: f64,
+        step: f64,
+    ) -> Result<(), ScenarioError> {
+        let n = horizon / step;
+        if n < MIN_INTERVALS {
+            return Err(serr(
+                field,
+                format!(
+                    "{} = {step} gives {n:.3} interval(s) over the horizon {horizon}; at least                      {MIN_INTERVALS} are needed",
+                    field.rsplit('.').next().unwrap_or(field)
+                ),
+            ));
+        }
+        if n > MAX_POINTS {
+            return Err(serr(
+                field,
+                format!(
+                    "{} = {step} gives {n:.3e} {what} over the horizon {horizon}; at most                      {MAX_POINTS:e}",
+                    field.rsplit('.').next().unwrap_or(field)
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The plant's RK4 steps of a sampled run must not exceed `MAX_PLANT_STEPS`.
+    pub(super) fn plant_steps(horizon: f64, ts: f64, max_step: f64) -> Result<(), ScenarioError> {
+        let steps = (horizon / ts).floor() * (ts / max_step).ceil().max(1.0);
+        if steps > MAX_PLANT_STEPS {
+            return Err(serr(
+                "simulation.plant_max_step",
+                format!(
+                    "plant_max_step = {max_step} with sample_time = {ts} gives {steps:.3e} RK4                      steps of the plant over the horizon {horizon}; at most {MAX_PLANT_STEPS:e}"
+                ),
+            ));
+        }
+        Ok(())
+    }
 }
 
 fn param_field(e: ParamError) -> ScenarioError {

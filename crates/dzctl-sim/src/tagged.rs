@@ -57,7 +57,7 @@ where
         }
     };
     let mut outer = toml::Table::new();
-    let had_fields = !table.is_empty();
+    let first_key = table.keys().next().cloned();
     outer.insert(kind.clone(), Value::Table(table));
     let mut track = serde_path_to_error::Track::new();
     let result = inner(Value::Table(outer), &mut track);
@@ -81,8 +81,8 @@ where
             }
             full.push_str(n);
         }
-        let msg = if msg == "expected empty table" && had_fields {
-            format!("kind = \"{kind}\" takes no other fields")
+        let msg = if let (true, Some(key)) = (msg == "expected empty table", &first_key) {
+            format!("unknown field `{key}`: kind = \"{kind}\" takes no other fields")
         } else {
             msg.to_string()
         };

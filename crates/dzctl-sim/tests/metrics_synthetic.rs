@@ -39,6 +39,7 @@ const CFG: MetricsConfig = MetricsConfig {
     u_max: 1.0,
     chatter_amplitude: 0.01,
     horizon: 10.0,
+    saturation_tolerance: 1e-9,
 };
 
 /// Feeds `n + 1` rows on [0, 10] built by `f(t) -> (plant x, signals, r, delta2)`.
@@ -57,6 +58,8 @@ fn feed(n: usize, f: impl Fn(f64) -> ([f64; 2], Signals, f64, f64)) -> Metrics {
             neg_f1a: 1.5 - 0.01 * t,
             extras: &[],
             closed: t >= CFG.t_close,
+            faults: 0,
+            faulty: false,
         });
     }
     acc.finish()
@@ -115,7 +118,8 @@ fn input_reversals_saturation_and_variation() {
     let m = feed(100_000, |t| {
         let mut s = zero_signals();
         s.u = tri(t);
-        s.saturated = (3.0..4.0).contains(&t) || (6.0..6.5).contains(&t);
+        let sat = (3.0..4.0).contains(&t) || (6.0..6.5).contains(&t);
+        s.u_nc = if sat { 1.5 } else { s.u };
         ([0.0, 0.0], s, 0.0, 0.0)
     });
     // 9 periods in closed loop (t in [1, 10]): 18 extremes, the first one sets the direction.
@@ -196,6 +200,8 @@ fn csv_round_trip() {
             neg_f1a: 1.5,
             extras: &[2.0 + t, 3.0],
             closed: k > 10,
+            faults: 0,
+            faulty: false,
         });
     }
     let dir = std::env::temp_dir().join(format!("dzctl-csv-{}", std::process::id()));
@@ -222,6 +228,8 @@ fn csv_round_trip() {
             neg_f1a: 1.5,
             extras: &[c("v"), c("c_bi")],
             closed: c("closed") > 0.5,
+            faults: 0,
+            faulty: false,
         });
     }
     assert_eq!(sink.finish().unwrap(), tr.len());
@@ -240,4 +248,27 @@ fn csv_round_trip() {
     let e = Trace::read_csv(&p).unwrap_err();
     assert!(e.contains("row") && e.contains("not a number"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Saturation is u_nc beyond a limit by more than the tolerance (a fraction of the input range):
+/// round-off of the law at u_min = 0, as a long run of case 2 shows (u_nc ≈ −7.5e-13), is not.
+#[test]
+fn saturation_needs_more_than_round_off() {
+    let m = feed(10_000, |_| {
+        let mut s = zero_signals();
+        s.u_nc = -7.5e-13;
+        ([0.0, 0.0], s, 0.0, 0.0)
+    });
+    assert_eq!(m.saturation_fraction, 0.0);
+    assert_eq!(m.saturation_episodes, 0);
+    let m = feed(10_000, |_| {
+        let mut s = zero_signals();
+        s.u_nc = -1e-6;
+        ([0.0, 0.0], s, 0.0, 0.0)
+    });
+    assert!(
+        (m.saturation_fraction - 1.0).abs() < 1e-12,
+        "{}",
+        m.saturation_fraction
+    );
 }

@@ -208,6 +208,8 @@ fn run_with(sc: &Scenario, ts: f64, opts: Options, sink: &mut dyn Sink) -> (f64,
             neg_f1a: -plant.known(t, x[0]).f_1a,
             extras: &[],
             closed: !matches!(out.mode, Mode::Manual { .. }),
+            faults: usize::from(out.fault.is_some()),
+            faulty: out.fault.is_some(),
         });
         if k < samples {
             for j in 0..sub {

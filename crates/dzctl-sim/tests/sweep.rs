@@ -229,7 +229,10 @@ fn invalid_sweep_files_name_the_field_and_the_value() {
         (
             "field the scenario ignores",
             vary("field = \"plant.delta_1a.value\"\ndist = \"uniform\"\nlow = 0.0\nhigh = 0.1"),
-            &["unknown field `plant.delta_1a.value`", "does not use it"],
+            &[
+                "unknown field `plant.delta_1a.value`",
+                "takes no other fields",
+            ],
         ),
         (
             "negative runs",

@@ -100,7 +100,15 @@ fn cmd_run(scenario: PathBuf, out: Option<PathBuf>, ts: Option<f64>) -> Result<(
         dir.display()
     );
     for c in &w.report.claims {
-        println!("  [{}] {}", if c.holds { "holds" } else { "FAILS" }, c.id);
+        println!(
+            "  [{}] {}",
+            match c.status {
+                dzctl_sim::claims::Status::Holds => "holds",
+                dzctl_sim::claims::Status::Fails => "FAILS",
+                _ => "not evaluated",
+            },
+            c.id
+        );
     }
     let s = &w.summary;
     match s.sample_time {
@@ -119,13 +127,17 @@ fn cmd_run(scenario: PathBuf, out: Option<PathBuf>, ts: Option<f64>) -> Result<(
 fn cmd_check(scenario: PathBuf) -> Result<(), CliError> {
     let sc = load(&scenario)?;
     println!("{}: valid", scenario.display());
-    let report = dzctl_core::condition_report(&sc.params, sc.file.controller.beta2, None);
+    let report = dzctl_core::condition_report(
+        &sc.params,
+        sc.file.controller.beta2,
+        sc.plant.as_plant().neg_f1a_range(),
+    );
     println!("sufficient conditions (informative; the run does not depend on them):");
     for c in report.all() {
         let v = match c.verdict {
             dzctl_core::Verdict::Holds => "holds",
             dzctl_core::Verdict::Fails => "FAILS",
-            dzctl_core::Verdict::Unknown => "unknown until a run gives the range of f_1a",
+            dzctl_core::Verdict::Unknown => "unknown until a run gives the range of -f_1a",
         };
         println!(
             "  {}: value {:e}, bound {:e}: {v}",

@@ -40,6 +40,11 @@ pub trait Plant: Sync {
     fn output_nondecreasing(&self, _u_min: f64) -> bool {
         false
     }
+    /// The range of `−f_1a` over every state and time, when the known terms fix it without a run
+    /// (a constant `f_1a`): the condition report of `dzctl check` needs it.
+    fn neg_f1a_range(&self) -> Option<(f64, f64)> {
+        None
+    }
     /// Units of x1, x2 and u, for plot labels.
     fn units(&self) -> Units;
 }

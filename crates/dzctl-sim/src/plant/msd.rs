@@ -48,6 +48,10 @@ impl Plant for MassSpringDamper {
         }
     }
 
+    fn neg_f1a_range(&self) -> Option<(f64, f64)> {
+        Some((1.0, 1.0))
+    }
+
     fn breakpoints(&self) -> Vec<f64> {
         self.disturbance.breakpoints()
     }

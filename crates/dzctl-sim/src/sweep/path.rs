@@ -189,8 +189,7 @@ pub(crate) fn set(root: &mut Value, path: &FieldPath, value: Value) -> Result<()
 
 /// Deserialises a tree into a scenario file.
 pub(crate) fn to_file(v: Value) -> Result<ScenarioFile, String> {
-    v.try_into::<ScenarioFile>()
-        .map_err(|e| e.message().to_string())
+    crate::scenario::file_from_value(v).map_err(|e| e.to_string())
 }
 
 /// Checks that `path` can be set to `sample` in `base`: the path exists, or its last key is an
