@@ -4,8 +4,8 @@
 use std::path::Path;
 
 use crate::plant::Units;
-use crate::plot::{render_figure, Band, Figure, LineStyle, Panel, PlotError, Series, VLine};
 use crate::record::Trace;
+use dzctl_plot::{render_figure, Band, Figure, LineStyle, Panel, PlotError, Series, VLine};
 
 /// What the figures need besides the trace.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,4 +1,5 @@
-//! Simulation side of dzctl: plants, scenarios, integration, recording, metrics and plots.
+//! Simulation side of dzctl: plants, scenarios, integration, recording, metrics and the paper's
+//! figures (drawn with `dzctl-plot`).
 //!
 //! | module | what |
 //! |---|---|
@@ -10,7 +11,7 @@
 //! | [`record`] | rows, sinks, CSV |
 //! | [`metrics`] | streaming metrics behind the claims |
 //! | [`claims`] | the claims report |
-//! | [`plot`], [`figures`] | plotting and the paper's figures |
+//! | [`figures`] | the paper's figures (Figures 2–4), drawn with `dzctl_plot` |
 //! | [`sweep`] | Monte-Carlo sweeps: distributions, parallel runs, shards, summaries |
 
 pub mod claims;
@@ -20,7 +21,6 @@ pub mod integrate;
 pub mod metrics;
 pub mod ph;
 pub mod plant;
-pub mod plot;
 pub mod record;
 pub mod run;
 pub mod scenario;

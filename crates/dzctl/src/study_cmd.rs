@@ -10,9 +10,9 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use dzctl_plot::{render_figure, Band, Figure, LineStyle, Panel, Series};
 use dzctl_sim::claims::{evaluate, metrics_config};
 use dzctl_sim::metrics::{Metrics, MetricsAccumulator};
-use dzctl_sim::plot::{render_figure, Band, Figure, LineStyle, Panel, Series};
 use dzctl_sim::record::Trace;
 use dzctl_sim::run::run as run_scenario;
 use dzctl_sim::scenario::Scenario;

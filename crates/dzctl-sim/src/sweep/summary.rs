@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::table::Manifest;
 use super::{Outcome, RunRecord, Shard, METRICS};
-use crate::plot::{render_histograms, Histogram, PlotError, VLine};
+use dzctl_plot::{render_histograms, Histogram, PlotError, VLine};
 
 /// Order statistics of one column.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

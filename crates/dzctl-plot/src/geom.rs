@@ -2,13 +2,13 @@
 //! non-finite values, clipping to the axes and decimation for drawing.
 
 /// A point in data coordinates.
-pub(super) type Pt = (f64, f64);
+pub(crate) type Pt = (f64, f64);
 
 /// A rectangle `(x_lo, x_hi, y_lo, y_hi)`.
-pub(super) type Rect = (f64, f64, f64, f64);
+pub(crate) type Rect = (f64, f64, f64, f64);
 
 /// Min and max of the finite values, `None` when there are none.
-pub(super) fn extent<I: IntoIterator<Item = f64>>(values: I) -> Option<(f64, f64)> {
+pub(crate) fn extent<I: IntoIterator<Item = f64>>(values: I) -> Option<(f64, f64)> {
     values
         .into_iter()
         .filter(|v| v.is_finite())
@@ -22,7 +22,7 @@ pub(super) fn extent<I: IntoIterator<Item = f64>>(values: I) -> Option<(f64, f64
 /// blow the range up by more than `factor`× the data span, so that a wide
 /// reference band cannot flatten small-amplitude data. With no data, or
 /// constant data, `extra` is always included.
-pub(super) fn include_if_near(
+pub(crate) fn include_if_near(
     data: Option<(f64, f64)>,
     extra: (f64, f64),
     factor: f64,
@@ -41,7 +41,7 @@ pub(super) fn include_if_near(
 
 /// True when `[lo, hi]` is empty for plotting purposes: zero width, or a width
 /// lost in the rounding noise of the values themselves.
-pub(super) fn is_degenerate(lo: f64, hi: f64) -> bool {
+pub(crate) fn is_degenerate(lo: f64, hi: f64) -> bool {
     let span = hi - lo;
     let scale = lo.abs().max(hi.abs());
     span.is_nan() || span <= 0.0 || span <= scale * 1e-12
@@ -50,7 +50,7 @@ pub(super) fn is_degenerate(lo: f64, hi: f64) -> bool {
 /// Turns an extent into a drawable axis range: widens a degenerate (constant)
 /// extent around its value and adds `margin` (a fraction of the span) on both
 /// sides. Returns `None` if the range is not representable.
-pub(super) fn pad_range(lo: f64, hi: f64, margin: f64) -> Option<(f64, f64)> {
+pub(crate) fn pad_range(lo: f64, hi: f64, margin: f64) -> Option<(f64, f64)> {
     let (lo, hi) = if is_degenerate(lo, hi) {
         let mid = 0.5 * (lo + hi);
         let d = if mid != 0.0 { mid.abs() * 0.1 } else { 1.0 };
@@ -64,7 +64,7 @@ pub(super) fn pad_range(lo: f64, hi: f64, margin: f64) -> Option<(f64, f64)> {
 
 /// Splits paired samples into runs of consecutive finite points; a NaN or
 /// infinite coordinate ends a run (so the drawn line is broken there).
-pub(super) fn finite_runs(x: &[f64], y: &[f64]) -> Vec<Vec<Pt>> {
+pub(crate) fn finite_runs(x: &[f64], y: &[f64]) -> Vec<Vec<Pt>> {
     let mut runs = Vec::new();
     let mut cur: Vec<Pt> = Vec::new();
     for (&xi, &yi) in x.iter().zip(y) {
@@ -82,7 +82,7 @@ pub(super) fn finite_runs(x: &[f64], y: &[f64]) -> Vec<Vec<Pt>> {
 
 /// Liang–Barsky clipping of the segment `p`–`q` to `r`; `None` if the segment
 /// misses the rectangle.
-pub(super) fn clip_segment(p: Pt, q: Pt, r: Rect) -> Option<(Pt, Pt)> {
+pub(crate) fn clip_segment(p: Pt, q: Pt, r: Rect) -> Option<(Pt, Pt)> {
     let (dx, dy) = (q.0 - p.0, q.1 - p.1);
     let mut t0 = 0.0_f64;
     let mut t1 = 1.0_f64;
@@ -129,7 +129,7 @@ fn inside(p: Pt, r: Rect) -> bool {
 
 /// Clips a polyline to `r`, returning the visible pieces. A piece of a single
 /// point is an isolated visible sample.
-pub(super) fn clip_polyline(run: &[Pt], r: Rect) -> Vec<Vec<Pt>> {
+pub(crate) fn clip_polyline(run: &[Pt], r: Rect) -> Vec<Vec<Pt>> {
     if run.iter().all(|p| inside(*p, r)) {
         return vec![run.to_vec()];
     }
@@ -169,7 +169,7 @@ pub(super) fn clip_polyline(run: &[Pt], r: Rect) -> Vec<Vec<Pt>> {
 /// order), so spikes and the envelope stay exactly visible while a 100k-point
 /// series shrinks to at most ~4 points per column. Short polylines are
 /// returned unchanged.
-pub(super) fn decimate(points: &[Pt], x_lo: f64, x_hi: f64, columns: usize) -> Vec<Pt> {
+pub(crate) fn decimate(points: &[Pt], x_lo: f64, x_hi: f64, columns: usize) -> Vec<Pt> {
     let n = points.len();
     if columns == 0 || n <= 4 * columns || x_hi.is_nan() || x_lo.is_nan() || x_hi <= x_lo {
         return points.to_vec();

@@ -1,11 +1,13 @@
-//! Tick placement and tick-label formatting.
+//! Tick placement ([`nice_ticks`]) and tick-label formatting
+//! ([`TickFormat`]).
 //!
 //! plotters' own `f64` axis picks its tick positions internally and formats
 //! each value independently, which gives labels like `0.30000000000000004`
-//! or a mix of precisions on one axis. Here the ticks are chosen by us
-//! (steps of 1, 2 or 5 × 10^k), every label on an axis shares one format, and
-//! the number of ticks is chosen by the renderer from the space available.
-//! [`Axis`] hands exactly these ticks to plotters' mesh drawing.
+//! or a mix of precisions on one axis. Here the ticks are steps of 1, 2 or
+//! 5 × 10^k, every label on an axis shares one format, and the renderer
+//! chooses the number of ticks from the space available (the densest set
+//! whose labels do not collide). A crate-internal axis type hands exactly
+//! these ticks to plotters' mesh drawing.
 
 use std::ops::Range;
 
@@ -15,7 +17,7 @@ use plotters::coord::ranged1d::{
 
 /// A shared format for all tick labels of one axis.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) struct TickFormat {
+pub struct TickFormat {
     /// Scientific notation (`2e-4`) instead of fixed decimals (`0.0002`).
     scientific: bool,
     /// Digits after the decimal point (of the mantissa when scientific).
@@ -30,7 +32,7 @@ impl TickFormat {
     /// Fixed decimals are used for magnitudes in `[1e-3, 1e5)`, scientific
     /// notation outside; the precision is just enough to tell neighbouring
     /// ticks apart.
-    pub(super) fn choose(ticks: &[f64], step: f64) -> Self {
+    pub fn choose(ticks: &[f64], step: f64) -> Self {
         let step = if step.is_finite() && step > 0.0 {
             step
         } else {
@@ -67,7 +69,7 @@ impl TickFormat {
     }
 
     /// Formats one tick value.
-    pub(super) fn format(&self, v: f64) -> String {
+    pub fn format(&self, v: f64) -> String {
         if !v.is_finite() {
             return format!("{v}");
         }
@@ -89,9 +91,10 @@ fn floor_log10(x: f64) -> i32 {
 }
 
 /// Tick positions in `[lo, hi]` with the smallest "nice" step (1, 2 or 5 ×
-/// 10^k) that yields at most `max_ticks` of them. Returns the ticks and the
-/// step.
-pub(super) fn nice_ticks(lo: f64, hi: f64, max_ticks: usize) -> (Vec<f64>, f64) {
+/// 10^k) that yields at most `max_ticks` of them (`max_ticks` below 2 counts
+/// as 2). Returns the ticks, ascending multiples of the step, and the step.
+/// An empty or non-finite range gives the single tick `lo` and step 1.
+pub fn nice_ticks(lo: f64, hi: f64, max_ticks: usize) -> (Vec<f64>, f64) {
     let span = hi - lo;
     if !(span.is_finite() && span > 0.0) {
         return (vec![lo], 1.0);
@@ -127,7 +130,7 @@ pub(super) fn nice_ticks(lo: f64, hi: f64, max_ticks: usize) -> (Vec<f64>, f64) 
 /// A linear `f64` axis whose key points (ticks) and labels are fixed in
 /// advance; used as the coordinate spec of every chart.
 #[derive(Debug, Clone)]
-pub(super) struct Axis {
+pub(crate) struct Axis {
     lo: f64,
     hi: f64,
     ticks: Vec<f64>,
@@ -136,7 +139,7 @@ pub(super) struct Axis {
 
 impl Axis {
     /// A new axis over `[lo, hi]` with the given ticks.
-    pub(super) fn new(lo: f64, hi: f64, ticks: Vec<f64>, step: f64) -> Self {
+    pub(crate) fn new(lo: f64, hi: f64, ticks: Vec<f64>, step: f64) -> Self {
         let format = TickFormat::choose(&ticks, step);
         Self {
             lo,
@@ -147,12 +150,12 @@ impl Axis {
     }
 
     /// The formatted labels of all ticks, in order.
-    pub(super) fn labels(&self) -> Vec<String> {
+    pub(crate) fn labels(&self) -> Vec<String> {
         self.ticks.iter().map(|t| self.format.format(*t)).collect()
     }
 
     /// The ticks.
-    pub(super) fn ticks(&self) -> &[f64] {
+    pub(crate) fn ticks(&self) -> &[f64] {
         &self.ticks
     }
 }

@@ -1,11 +1,12 @@
-//! Throwaway demo for eyeballing `dzctl_sim::plot` output.
+//! A gallery of `dzctl_plot` figures for eyeballing the output: bands,
+//! dashes, NaN gaps, spikes, many panels, histograms, degenerate input.
 //!
-//! `cargo run -p dzctl-sim --example plot_demo --release` writes PNGs (and one
-//! SVG) to `/tmp/plot_demo/`.
+//! `cargo run -p dzctl-plot --example plot_demo --release [-- OUT_DIR]`
+//! writes PNGs (and one SVG) to `OUT_DIR` (default `/tmp/plot_demo/`).
 
-use std::path::Path;
+use std::path::PathBuf;
 
-use dzctl_sim::plot::{
+use dzctl_plot::{
     render_figure, render_histograms, Band, Figure, Histogram, LineStyle, Panel, Series, VLine,
 };
 
@@ -201,7 +202,10 @@ fn histograms() -> Vec<Histogram> {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let out = Path::new("/tmp/plot_demo");
+    let out = std::env::args_os()
+        .nth(1)
+        .map_or_else(|| PathBuf::from("/tmp/plot_demo"), PathBuf::from);
+    let out = out.as_path();
     std::fs::create_dir_all(out)?;
 
     let four = Figure {
