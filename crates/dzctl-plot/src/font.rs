@@ -280,4 +280,57 @@ mod tests {
         assert_eq!(f.glyph_id('\u{E000}').0, 0);
         assert_eq!(text_width("\u{E000}", unit_size()), notdef);
     }
+
+    /// Columns of a bitmap holding any dark pixel, after drawing `text`
+    /// left-anchored at x = 50 in `mode`.
+    fn inked_columns(text: &str, size: f64, mode: TextMode) -> Vec<u32> {
+        ensure_registered().unwrap();
+        let (w, h) = (400u32, 160u32);
+        let mut buf = vec![255u8; (w * h * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+            let st = style(size);
+            draw_text(
+                &root,
+                text,
+                &st,
+                (50, 20),
+                (HPos::Left, VPos::Top),
+                false,
+                mode,
+            )
+            .unwrap();
+            root.present().unwrap();
+        }
+        (0..w)
+            .filter(|&x| (0..h).any(|y| buf[((y * w + x) * 3) as usize] < 128))
+            .collect()
+    }
+
+    #[test]
+    fn bitmap_glyphs_keep_their_left_bearing() {
+        // 'l': left side bearing 193 of 2384 units, 8.1 px at size 100.
+        let ours = inked_columns("l", 100.0, TextMode::PerGlyph);
+        let theirs = inked_columns("l", 100.0, TextMode::Backend);
+        assert_eq!(ours[0], theirs[0] + 8, "ours {ours:?}, plotters {theirs:?}");
+        assert_eq!(ours[0], 58);
+    }
+
+    #[test]
+    fn bitmap_text_spacing_follows_the_advances() {
+        // "ll": the second stem starts one advance of 'l' (569 units =
+        // 23.9 px at size 100) after the first.
+        let cols = inked_columns("ll", 100.0, TextMode::PerGlyph);
+        let runs: Vec<u32> = cols
+            .windows(2)
+            .filter(|w| w[1] != w[0] + 1)
+            .map(|w| w[1])
+            .collect();
+        assert_eq!(runs.len(), 1, "two separate stems expected: {cols:?}");
+        let gap = runs[0] - cols[0];
+        assert!(
+            (23..=25).contains(&gap),
+            "stem distance {gap} px, expected 23.9"
+        );
+    }
 }

@@ -63,6 +63,12 @@ fn two_panel_figure_renders_png_and_svg() {
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.starts_with("<svg"), "{}", &text[..text.len().min(80)]);
     assert!(
+        text.contains(r#"width="900""#) && text.contains(r#"height="400""#),
+        "SVG size: {}",
+        &text[..text.len().min(120)]
+    );
+    assert!(text.trim_end().ends_with("</svg>"), "SVG not closed");
+    assert!(
         text.contains("tracking error"),
         "series label missing from SVG"
     );
@@ -109,7 +115,19 @@ fn nan_constant_and_empty_series_do_not_panic() {
         columns: 3,
     };
     render_figure(&fig, &dir.join("degenerate.png"), (1200, 700)).unwrap();
+    assert_eq!(
+        png_size(&std::fs::read(dir.join("degenerate.png")).unwrap()),
+        (1200, 700)
+    );
     render_figure(&fig, &dir.join("degenerate.svg"), (1200, 700)).unwrap();
+    let svg = std::fs::read_to_string(dir.join("degenerate.svg")).unwrap();
+    // the all-NaN panel and the panel without series say so; the others
+    // (gaps, constants, one point, an empty series next to a point) do not
+    assert_eq!(svg.matches("no finite data").count(), 2, "{svg}");
+    // the series are in the legends, the empty one included
+    for label in ["gappy", "constant", "zero", "nan", "empty"] {
+        assert!(svg.contains(label), "{label:?} missing from SVG");
+    }
 
     let h = Histogram {
         title: "h".into(),
