@@ -26,6 +26,8 @@
 //! | [`sampled`] | the sampled-data face, manual/auto, guards | — |
 //! | [`params`] | parameters and their validation | — |
 //! | [`conditions`] | the theorems' sufficient conditions | (90), (96) |
+//! | [`baseline`] | PID, ADRC, SMC and the quadratic-Lyapunov ablation, to compare against | see each module |
+//! | [`guard`] | the baselines' shared checks, fault hold and fallback | — |
 //!
 //! # Example
 //! ```
@@ -57,10 +59,12 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod baseline;
 pub mod conditions;
 pub mod controller;
 pub mod deadzone;
 pub mod expint;
+pub mod guard;
 pub mod known;
 pub mod law;
 pub mod observer;
@@ -68,6 +72,7 @@ pub mod params;
 pub mod reference;
 pub mod sampled;
 
+pub use baseline::{Law, SignalSet};
 pub use conditions::{condition_report, Condition, ConditionReport, Verdict};
 pub use known::KnownTerms;
 pub use law::{Drive, FilterPolicy, Inputs, LoopState, Signals, N_STATES};
