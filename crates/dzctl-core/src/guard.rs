@@ -240,7 +240,7 @@ impl Gap {
 
     /// Adds an interval of length `dt > 0` over which `u` was applied.
     pub fn push(&mut self, dt: f64, u: f64) {
-        if !(dt > 0.0) {
+        if dt.is_nan() || dt <= 0.0 {
             return;
         }
         if self.n > 0 && (self.u[self.n - 1] == u || self.n == MAX_SEGMENTS) {

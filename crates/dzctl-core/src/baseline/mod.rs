@@ -375,7 +375,7 @@ impl<L: Law<N>, const N: usize> Sampled<L, N> {
     /// interval in auto mode the law's filters run and the state equations see the applied
     /// (held) `u`; anti-windup terms compare it with the law's `u_nc` along the interval.
     fn advance(&self, x: &mut [f64; N], from: &Sample, to: &Sample, h: f64, u: f64, mode: Mode) {
-        if !(h > 0.0) {
+        if h.is_nan() || h <= 0.0 {
             return;
         }
         let drive = match mode {
@@ -390,7 +390,7 @@ impl<L: Law<N>, const N: usize> Sampled<L, N> {
         };
         let lam = L::rate_bound(&self.p, x, &from.inputs());
         let n = libm::ceil(lam * h);
-        let n = if !(n >= 1.0) {
+        let n = if n.is_nan() || n < 1.0 {
             1
         } else if n > self.opts.max_substeps as f64 {
             self.opts.max_substeps

@@ -102,14 +102,7 @@ impl Params {
 #[inline]
 #[must_use]
 pub fn sat(s: f64, phi: f64) -> f64 {
-    let v = s / phi;
-    if v > 1.0 {
-        1.0
-    } else if v < -1.0 {
-        -1.0
-    } else {
-        v
-    }
+    (s / phi).clamp(-1.0, 1.0)
 }
 
 /// The SMC's signals at one instant.
