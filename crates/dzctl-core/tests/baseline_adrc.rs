@@ -53,11 +53,11 @@ fn eso_converges_to_a_constant_disturbance_at_the_bandwidth_rate() {
             1e-4 / w,
             100,
         );
-        let worst = max_abs(
-            rec.iter()
-                .map(|r| (d - r.sig.z3) - eso_error(d, w, r.t)),
+        let worst = max_abs(rec.iter().map(|r| (d - r.sig.z3) - eso_error(d, w, r.t)));
+        assert!(
+            worst < 1e-9,
+            "w = {w}: max deviation from the closed form {worst}"
         );
-        assert!(worst < 1e-9, "w = {w}: max deviation from the closed form {worst}");
         // And the estimate is within 1 % of d after t = 10/ω (the closed form gives 0.28 %).
         let late = rec.iter().find(|r| r.t >= 10.0 / w).unwrap();
         assert!((late.sig.z3 - d).abs() < 0.01 * d, "z3 = {}", late.sig.z3);
@@ -79,9 +79,13 @@ fn sampled_eso_matches_the_closed_form() {
     let p = params(w, 1.0, 2.0, 10.0);
     let mut errs = Vec::new();
     for dt in [4e-3, 2e-3, 1e-3] {
-        let mut c =
-            adrc::Controller::new(p, [0.0; 5], Mode::Manual { u: 0.1 }, GuardOptions::default())
-                .unwrap();
+        let mut c = adrc::Controller::new(
+            p,
+            [0.0; 5],
+            Mode::Manual { u: 0.1 },
+            GuardOptions::default(),
+        )
+        .unwrap();
         let n = (0.6 / dt) as usize;
         let known = plant.known(0.0);
         let rec = run_sampled(&plant, [0.0; 2], dt, n, 8, |k, x1, _| {
@@ -89,7 +93,8 @@ fn sampled_eso_matches_the_closed_form() {
             (o.u, o.signals.z3)
         });
         errs.push(max_abs(
-            rec.iter().map(|(t, _, _, z3)| (d - z3) - eso_error(d, w, *t)),
+            rec.iter()
+                .map(|(t, _, _, z3)| (d - z3) - eso_error(d, w, *t)),
         ));
     }
     eprintln!("sampled ESO errors: {errs:?}");
@@ -135,7 +140,10 @@ fn tracks_with_unknown_spring_damper_disturbance_and_gain_error() {
     let transient = max_abs(rec.iter().map(|r| r.x[0] - r.sig.y_d));
     eprintln!("ADRC max |y − y_d|: settled {err:.3e}, overall {transient:.3e}");
     assert!(err < 3e-3, "max |y − y_d| = {err}");
-    assert!(transient < 0.1, "max |y − y_d| over the steps = {transient}");
+    assert!(
+        transient < 0.1,
+        "max |y − y_d| over the steps = {transient}"
+    );
     let last = rec.last().unwrap();
     assert!((last.x[0] + 0.5).abs() < 2e-3, "y(12) = {}", last.x[0]);
 }
@@ -205,7 +213,11 @@ fn no_windup_the_eso_keeps_estimating_while_the_input_saturates() {
         10,
     );
     let saturated: Vec<_> = rec.iter().filter(|r| r.sig.saturated).collect();
-    assert!(saturated.len() as f64 * 1e-2 > 3.0, "saturated for only {} samples", saturated.len());
+    assert!(
+        saturated.len() as f64 * 1e-2 > 3.0,
+        "saturated for only {} samples",
+        saturated.len()
+    );
     let worst = max_abs(saturated.iter().map(|r| r.sig.z3 - d));
     assert!(worst < 1e-3, "z3 off d by {worst} while saturated");
     let over = rec.iter().map(|r| r.x[0] - 10.0).fold(0.0f64, f64::max);
@@ -226,9 +238,13 @@ fn manual_to_auto_is_bumpless_once_the_eso_has_converged() {
         d_freq: 0.0,
     };
     let p = params(20.0, 3.0, 1.0, 2.0);
-    let mut c =
-        adrc::Controller::new(p, [0.0; 5], Mode::Manual { u: 0.4 }, GuardOptions::default())
-            .unwrap();
+    let mut c = adrc::Controller::new(
+        p,
+        [0.0; 5],
+        Mode::Manual { u: 0.4 },
+        GuardOptions::default(),
+    )
+    .unwrap();
     let dt = 1e-3;
     let close = 20_000;
     let known = plant.known(0.0);
@@ -240,7 +256,12 @@ fn manual_to_auto_is_bumpless_once_the_eso_has_converged() {
         (o.u, ())
     });
     let jump = (rec[close].2 - rec[close - 1].2).abs();
-    assert!(jump < 1e-3, "first auto u {} vs manual {}", rec[close].2, rec[close - 1].2);
+    assert!(
+        jump < 1e-3,
+        "first auto u {} vs manual {}",
+        rec[close].2,
+        rec[close - 1].2
+    );
     let y_end = rec.last().unwrap().1[0];
     assert!((y_end - 0.4).abs() < 1e-3, "y = {y_end}");
 }
@@ -275,8 +296,19 @@ fn guards_and_validation() {
     let o = c.step(f64::NAN, 0.5, known, 0.01);
     assert!(matches!(o.fault, Some(Fault::Measurement(_))));
     assert!(o.u.is_finite() && (-1.0..=1.0).contains(&o.u));
-    let o = c.step(0.0, 0.5, KnownTerms { f_1a: f64::INFINITY, ..known }, 0.01);
-    assert!(matches!(o.fault, Some(Fault::KnownTerm { field: "f_1a", .. })));
+    let o = c.step(
+        0.0,
+        0.5,
+        KnownTerms {
+            f_1a: f64::INFINITY,
+            ..known
+        },
+        0.01,
+    );
+    assert!(matches!(
+        o.fault,
+        Some(Fault::KnownTerm { field: "f_1a", .. })
+    ));
     // A law that divides by a zero b_0 cannot be built.
     let e = Params { b0: Some(0.0), ..p }.validate().unwrap_err();
     assert_eq!((e.field, e.kind), ("b0", ParamErrorKind::Zero));
@@ -285,7 +317,13 @@ fn guards_and_validation() {
         (Params { omega_c: -1.0, ..p }, "omega_c"),
         (Params { a_m: f64::NAN, ..p }, "a_m"),
         (Params { b_m: 0.0, ..p }, "b_m"),
-        (Params { f1a_floor: 0.0, ..p }, "f1a_floor"),
+        (
+            Params {
+                f1a_floor: 0.0,
+                ..p
+            },
+            "f1a_floor",
+        ),
         (Params { u_max: -2.0, ..p }, "u_min"),
     ] {
         assert_eq!(q.validate().unwrap_err().field, field);

@@ -93,10 +93,7 @@ fn noise_drives_theta_without_bound_unless_leakage_is_added() {
     let plant = Reactor::new(0.05);
     let x0 = [0.01, 0.0];
     let run = |sigma: f64| {
-        let p = Params {
-            sigma,
-            ..params()
-        };
+        let p = Params { sigma, ..params() };
         let mut init = [x0[0], 0.0, 0.0, 0.0, 0.0, x0[0], x0[0]];
         dsc::start_bumpless(
             &p,
@@ -125,9 +122,15 @@ fn noise_drives_theta_without_bound_unless_leakage_is_added() {
     // σ > 0: bounded by sup(x̄1 tanh(x̄1/κ))/σ (θ̂(0) = 0), and it settles.
     let sigma = 1.0;
     let leak = run(sigma);
-    let sup_w = max_abs(leak.iter().map(|r| r.3.x1_bar * (r.3.x1_bar / params().kappa).tanh()));
+    let sup_w = max_abs(
+        leak.iter()
+            .map(|r| r.3.x1_bar * (r.3.x1_bar / params().kappa).tanh()),
+    );
     let th_max = max_abs(leak.iter().map(|r| r.3.theta_hat[1]));
-    eprintln!("θ̂2 with σ = {sigma}: max {th_max:.3e}, bound {:.3e}", sup_w / sigma);
+    eprintln!(
+        "θ̂2 with σ = {sigma}: max {th_max:.3e}, bound {:.3e}",
+        sup_w / sigma
+    );
     assert!(th_max <= sup_w / sigma * (1.0 + 1e-6));
     assert!(th(&leak, 19_999) < 0.5 * c);
 }
@@ -204,7 +207,12 @@ fn bumpless_start_zeroes_e1_and_the_filter_rate() {
     .unwrap();
     let mut last = None;
     for k in 0..1000 {
-        let o = c2.step(0.005, 0.01, plant.known(0.005), if k == 0 { 0.0 } else { dt });
+        let o = c2.step(
+            0.005,
+            0.01,
+            plant.known(0.005),
+            if k == 0 { 0.0 } else { dt },
+        );
         last = Some(o.signals);
     }
     let yd = last.unwrap().y_d;
@@ -227,7 +235,15 @@ fn guards_and_validation() {
     for (x1, r, k, dt) in [
         (f64::NAN, 0.01, known, 1e-3),
         (0.0, f64::NEG_INFINITY, known, 1e-3),
-        (0.0, 0.01, KnownTerms { f_1b: f64::NAN, ..known }, 1e-3),
+        (
+            0.0,
+            0.01,
+            KnownTerms {
+                f_1b: f64::NAN,
+                ..known
+            },
+            1e-3,
+        ),
         (0.0, 0.01, known, f64::INFINITY),
     ] {
         let o = c.step(x1, r, k, dt);
@@ -240,20 +256,34 @@ fn guards_and_validation() {
     assert!(o.u.is_finite() && (0.0..=0.2).contains(&o.u));
     // A huge measurement makes the state overflow: a State or Control fault, never a bad u.
     let o = c.step(1e300, 0.01, known, 1e-3);
-    assert!(matches!(o.fault, Some(Fault::State) | Some(Fault::Control(_)) | None));
+    assert!(matches!(
+        o.fault,
+        Some(Fault::State) | Some(Fault::Control(_)) | None
+    ));
     assert!(o.u.is_finite() && (0.0..=0.2).contains(&o.u));
     for (q, field) in [
         (Params { k_o: 0.0, ..p }, "k_o"),
         (Params { kappa: -1.0, ..p }, "kappa"),
         (Params { sigma: -0.1, ..p }, "sigma"),
-        (Params { tau_2: f64::NAN, ..p }, "tau_2"),
+        (
+            Params {
+                tau_2: f64::NAN,
+                ..p
+            },
+            "tau_2",
+        ),
         (Params { k_c1: 0.0, ..p }, "k_c1"),
         (Params { b_m: 0.0, ..p }, "b_m"),
     ] {
         assert_eq!(q.validate().unwrap_err().field, field);
     }
-    let e = dsc::Controller::new(p, [0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0], Mode::Auto, GuardOptions::default())
-        .unwrap_err();
+    let e = dsc::Controller::new(
+        p,
+        [0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0],
+        Mode::Auto,
+        GuardOptions::default(),
+    )
+    .unwrap_err();
     assert_eq!(e.field, "theta_hat[0]");
     // The paper's parameters map onto the ablation one to one.
     let paper = dzctl_core::Params {
@@ -274,5 +304,8 @@ fn guards_and_validation() {
     };
     let q = Params::from_paper(&paper);
     assert!(q.validate().is_ok());
-    assert_eq!((q.kappa, q.tau_2, q.gamma_b, q.sigma), (0.003, 0.001, 2.0, 0.0));
+    assert_eq!(
+        (q.kappa, q.tau_2, q.gamma_b, q.sigma),
+        (0.003, 0.001, 2.0, 0.0)
+    );
 }

@@ -112,9 +112,18 @@ fn anti_windup_recovers_faster_after_saturation() {
     eprintln!("back-calculation: {o_bc:.4}, {s_bc:.2}; conditional: {o_ci:.4}, {s_ci:.2}");
     // The input did saturate for a while (otherwise the comparison says nothing).
     assert!(sat_none > 1.0);
-    for (name, o, s) in [("back-calculation", o_bc, s_bc), ("conditional", o_ci, s_ci)] {
-        assert!(o < 0.5 * o_none, "{name}: overshoot {o} vs {o_none} without");
-        assert!(s < 0.85 * s_none, "{name}: settling {s} vs {s_none} without");
+    for (name, o, s) in [
+        ("back-calculation", o_bc, s_bc),
+        ("conditional", o_ci, s_ci),
+    ] {
+        assert!(
+            o < 0.5 * o_none,
+            "{name}: overshoot {o} vs {o_none} without"
+        );
+        assert!(
+            s < 0.85 * s_none,
+            "{name}: settling {s} vs {s_none} without"
+        );
     }
 }
 
@@ -178,7 +187,11 @@ fn derivative_filter_settles_to_minus_k_td_times_the_slope() {
     };
     let (_, s) = pid::evaluate(&p, &x, &inp, drive);
     let expect = -p.k * p.t_d * a * (1.0 - (-t / tf).exp());
-    assert!((s.d - expect).abs() < 1e-9, "D = {}, expected {expect}", s.d);
+    assert!(
+        (s.d - expect).abs() < 1e-9,
+        "D = {}, expected {expect}",
+        s.d
+    );
 }
 
 #[test]
@@ -210,10 +223,7 @@ fn manual_to_auto_is_bumpless() {
     assert!(matches!(rec[close].3, Mode::Auto));
     // And then it tracks the command.
     let y_end = rec.last().unwrap().1[0];
-    assert!(
-        (y_end - 0.8).abs() < 0.02,
-        "y after 15 s of auto = {y_end}"
-    );
+    assert!((y_end - 0.8).abs() < 0.02, "y after 15 s of auto = {y_end}");
     // Without the bumpless start (filters run in manual, no anti-windup), the integrator
     // winds up on the manual phase's error and the first automatic output jumps to a limit.
     let p2 = params(AntiWindup::None, -2.0, 2.0);
@@ -299,10 +309,25 @@ fn parameters_are_validated_by_name() {
     assert!(ok.validate().is_ok());
     let cases: Vec<(Params, &str, ParamErrorKind)> = vec![
         (Params { k: 0.0, ..ok }, "k", ParamErrorKind::Zero),
-        (Params { t_i: f64::NAN, ..ok }, "t_i", ParamErrorKind::NotFinite),
-        (Params { t_i: 0.0, ..ok }, "t_i", ParamErrorKind::NotPositive),
+        (
+            Params {
+                t_i: f64::NAN,
+                ..ok
+            },
+            "t_i",
+            ParamErrorKind::NotFinite,
+        ),
+        (
+            Params { t_i: 0.0, ..ok },
+            "t_i",
+            ParamErrorKind::NotPositive,
+        ),
         (Params { t_d: -0.1, ..ok }, "t_d", ParamErrorKind::Negative),
-        (Params { n_d: 0.0, ..ok }, "n_d", ParamErrorKind::NotPositive),
+        (
+            Params { n_d: 0.0, ..ok },
+            "n_d",
+            ParamErrorKind::NotPositive,
+        ),
         (Params { b: -1.0, ..ok }, "b", ParamErrorKind::Negative),
         (
             Params {
@@ -329,13 +354,18 @@ fn parameters_are_validated_by_name() {
     for (p, field, kind) in cases {
         let e = p.validate().unwrap_err();
         assert_eq!((e.field, e.kind), (field, kind), "{e}");
-        let e2 = pid::Controller::new(p, [0.0; 2], Mode::Auto, GuardOptions::default())
-            .unwrap_err();
+        let e2 =
+            pid::Controller::new(p, [0.0; 2], Mode::Auto, GuardOptions::default()).unwrap_err();
         assert_eq!(e2.field, field);
     }
     // Bad manual input, fallback and initial state are named too.
-    let e = pid::Controller::new(ok, [0.0; 2], Mode::Manual { u: 2.0 }, GuardOptions::default())
-        .unwrap_err();
+    let e = pid::Controller::new(
+        ok,
+        [0.0; 2],
+        Mode::Manual { u: 2.0 },
+        GuardOptions::default(),
+    )
+    .unwrap_err();
     assert_eq!(e.field, "manual_u");
     let e = pid::Controller::new(
         ok,
@@ -348,10 +378,13 @@ fn parameters_are_validated_by_name() {
     )
     .unwrap_err();
     assert_eq!(e.field, "fault_fallback_u");
-    let e = pid::Controller::new(ok, [0.0, f64::NAN], Mode::Auto, GuardOptions::default())
-        .unwrap_err();
+    let e =
+        pid::Controller::new(ok, [0.0, f64::NAN], Mode::Auto, GuardOptions::default()).unwrap_err();
     assert_eq!(e.field, "y_f");
     let mut c = pid::Controller::new(ok, [0.0; 2], Mode::Auto, GuardOptions::default()).unwrap();
-    assert_eq!(c.set_mode(Mode::Manual { u: -0.1 }).unwrap_err().field, "manual_u");
+    assert_eq!(
+        c.set_mode(Mode::Manual { u: -0.1 }).unwrap_err().field,
+        "manual_u"
+    );
     assert_eq!(c.mode(), Mode::Auto);
 }

@@ -61,8 +61,14 @@ fn reaches_the_boundary_layer_in_the_predicted_time_without_disturbance() {
     assert!((s0 - 2.0 * 1.5).abs() < 1e-12);
     let (t_r, after) = reaching(&rec, phi);
     let predicted = (s0.abs() - phi) / k;
-    eprintln!("SMC reaching: t_r = {t_r:.4}, predicted {predicted:.4}, bound {:.4}", s0 / k);
-    assert!((t_r - predicted).abs() <= 2.0 * h, "t_r = {t_r}, predicted {predicted}");
+    eprintln!(
+        "SMC reaching: t_r = {t_r:.4}, predicted {predicted:.4}, bound {:.4}",
+        s0 / k
+    );
+    assert!(
+        (t_r - predicted).abs() <= 2.0 * h,
+        "t_r = {t_r}, predicted {predicted}"
+    );
     assert!(t_r <= s0.abs() / k);
     assert!(after <= 1.0 + 1e-9, "left the layer: max |s|/φ = {after}");
     // On the surface the error decays with rate λ: e(4) is tiny.
@@ -97,10 +103,20 @@ fn reaches_the_layer_within_the_bound_under_disturbance_and_gain_error() {
     );
     let gain = p.omega_o * p.omega_o + p.lambda * 2.0 * p.omega_o;
     let (t_r, after) = reaching(&rec, phi);
-    let f = max_abs(rec.iter().filter(|r| r.t <= t_r).map(|r| gain * r.sig.y_tilde));
+    let f = max_abs(
+        rec.iter()
+            .filter(|r| r.t <= t_r)
+            .map(|r| gain * r.sig.y_tilde),
+    );
     let s0 = rec[0].sig.s.abs();
-    eprintln!("SMC reaching with disturbance: t_r = {t_r:.4}, F = {f:.3}, bound {:.4}", s0 / (k - f));
-    assert!(f < k, "the disturbance seen through the observer ({f}) exceeds k");
+    eprintln!(
+        "SMC reaching with disturbance: t_r = {t_r:.4}, F = {f:.3}, bound {:.4}",
+        s0 / (k - f)
+    );
+    assert!(
+        f < k,
+        "the disturbance seen through the observer ({f}) exceeds k"
+    );
     assert!(t_r <= s0 / (k - f), "t_r = {t_r} > {}", s0 / (k - f));
     // After reaching, s stays in the layer as long as the disturbance stays below k.
     let f_all = max_abs(rec.iter().map(|r| gain * r.sig.y_tilde));
@@ -166,8 +182,8 @@ fn guards_and_validation() {
         f_1b: 0.0,
         f_2c: 0.0,
     };
-    let mut c = smc::Controller::new(p, smc::at_rest(0.0), Mode::Auto, GuardOptions::default())
-        .unwrap();
+    let mut c =
+        smc::Controller::new(p, smc::at_rest(0.0), Mode::Auto, GuardOptions::default()).unwrap();
     // A fault before any valid sample: the fallback after the hold, u_min by default.
     for i in 0..12 {
         let o = c.step(f64::NAN, 0.0, known, 0.01);
@@ -184,11 +200,32 @@ fn guards_and_validation() {
         (Params { lambda: 0.0, ..p }, "lambda"),
         (Params { k: -1.0, ..p }, "k"),
         (Params { phi: 0.0, ..p }, "phi"),
-        (Params { omega_o: f64::NAN, ..p }, "omega_o"),
-        (Params { b0: Some(f64::INFINITY), ..p }, "b0"),
+        (
+            Params {
+                omega_o: f64::NAN,
+                ..p
+            },
+            "omega_o",
+        ),
+        (
+            Params {
+                b0: Some(f64::INFINITY),
+                ..p
+            },
+            "b0",
+        ),
         (Params { u_min: 200.0, ..p }, "u_min"),
     ] {
         assert_eq!(q.validate().unwrap_err().field, field);
     }
-    assert_eq!(smc::b0(&p, &KnownTerms { f_1a: -2.0, ..known }), 2.0);
+    assert_eq!(
+        smc::b0(
+            &p,
+            &KnownTerms {
+                f_1a: -2.0,
+                ..known
+            }
+        ),
+        2.0
+    );
 }

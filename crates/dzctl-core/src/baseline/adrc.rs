@@ -105,12 +105,7 @@ impl Params {
 /// floored at `f1a_floor` (see [the baseline module](crate::baseline)).
 #[inline]
 #[must_use]
-pub fn model_gain(
-    b_m: f64,
-    b0: Option<f64>,
-    f1a_floor: f64,
-    k: &KnownTerms,
-) -> (f64, f64, bool) {
+pub fn model_gain(b_m: f64, b0: Option<f64>, f1a_floor: f64, k: &KnownTerms) -> (f64, f64, bool) {
     let (neg, clamped) = neg_f1a_floor(f1a_floor, k);
     let b = match b0 {
         Some(b) => b,

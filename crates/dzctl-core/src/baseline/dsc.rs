@@ -403,7 +403,12 @@ impl Law<N> for Dsc {
             p.gamma_b
         } * p.sigma;
         let mut m = 1.0 / p.tau_2;
-        for v in [p.a_2, p.a_m, gs, p.k_o + f * f / (4.0 * p.a_2) + th / p.kappa] {
+        for v in [
+            p.a_2,
+            p.a_m,
+            gs,
+            p.k_o + f * f / (4.0 * p.a_2) + th / p.kappa,
+        ] {
             if v > m {
                 m = v;
             }

@@ -222,7 +222,12 @@ pub fn run_sampled<R>(
         out.push((t, x, u, rec));
         let h = dt / sub as f64;
         for j in 0..sub {
-            x = rk4(|tt, y: &[f64; 2]| plant.deriv(tt, y, u), t + j as f64 * h, &x, h);
+            x = rk4(
+                |tt, y: &[f64; 2]| plant.deriv(tt, y, u),
+                t + j as f64 * h,
+                &x,
+                h,
+            );
         }
     }
     out
