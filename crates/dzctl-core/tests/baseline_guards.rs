@@ -137,7 +137,10 @@ fn check<L: Law<N>, const N: usize>(
                 Some(u) => Mode::Manual { u },
             };
             let res = c.set_mode(mode);
-            let valid = sw.is_none_or(|u| (U_MIN..=U_MAX).contains(&u));
+            let valid = match sw {
+                None => true,
+                Some(u) => (U_MIN..=U_MAX).contains(&u),
+            };
             prop_assert_eq!(res.is_ok(), valid);
         }
         let o = c.step(s.x1, s.r, s.known, s.dt);
@@ -147,8 +150,12 @@ fn check<L: Law<N>, const N: usize>(
             o.u
         );
         prop_assert_eq!(o.u, o.signals.u());
-        let bad = !(s.x1.is_finite() && s.r.is_finite() && s.known.is_finite())
-            || !(s.dt.is_finite() && s.dt >= 0.0);
+        let good = s.x1.is_finite()
+            && s.r.is_finite()
+            && s.known.is_finite()
+            && s.dt.is_finite()
+            && s.dt >= 0.0;
+        let bad = !good;
         if bad {
             prop_assert!(o.fault.is_some(), "unflagged bad sample {:?}", s);
             prop_assert!(!matches!(

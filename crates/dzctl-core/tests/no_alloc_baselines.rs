@@ -67,13 +67,18 @@ fn samples(n: usize) -> Vec<Sample> {
         .collect()
 }
 
+/// Allocations, reallocations, deallocations.
+type Counts = (usize, usize, usize);
+/// Steps, faults, evaluations, outputs outside the limits.
+type Tally = (usize, usize, usize, usize);
+
 /// Steps an auto and a switching controller and evaluates the continuous face; returns the
 /// number of steps, faults, evaluations and outputs outside the limits.
 fn drive<L: Law<N>, const N: usize>(
     p: L::Params,
     x0: [f64; N],
     input: &[Sample],
-) -> ((usize, usize, usize), (usize, usize, usize, usize)) {
+) -> (Counts, Tally) {
     let (u_min, u_max) = L::limits(&p);
     let mut auto = Sampled::<L, N>::new(p, x0, Mode::Auto, GuardOptions::default()).unwrap();
     let mut manual = Sampled::<L, N>::new(

@@ -162,7 +162,7 @@ impl Sample {
 }
 
 /// The sampled-data face of a baseline (see the [module docs](self)).
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct Sampled<L: Law<N>, const N: usize> {
     p: L::Params,
     opts: GuardOptions,
@@ -173,6 +173,23 @@ pub struct Sampled<L: Law<N>, const N: usize> {
     u_applied: f64,
     gap: Gap,
     hold: FaultHold,
+}
+
+// Not derived: a derived `Clone` would require `L: Clone`, and `L` is only a marker.
+impl<L: Law<N>, const N: usize> Clone for Sampled<L, N> {
+    fn clone(&self) -> Self {
+        Self {
+            p: self.p,
+            opts: self.opts,
+            x: self.x,
+            mode: self.mode,
+            interval_mode: self.interval_mode,
+            prev: self.prev,
+            u_applied: self.u_applied,
+            gap: self.gap,
+            hold: self.hold,
+        }
+    }
 }
 
 impl<L: Law<N>, const N: usize> Sampled<L, N> {
