@@ -26,10 +26,10 @@
 //! which gives `dV/dt ≤ −k_o x̄1² + 0.2785 κ φᵀθ` (+ `σ θ̃ᵀθ̂` with leakage): convergence of `x̄1`
 //! to a residual set instead of the paper's asymptotic convergence to `|x̄1| ≤ ε`. The paper's
 //! update law needs no leakage because `f_v1 = 0` stops it inside the band; here
-//! `x̄1 tanh(x̄1/κ) > 0` whenever `x̄1 ≠ 0`, so with `σ = 0` (the default, the plain ablation) θ̂ never stops
-//! growing under noise — the parameter drift the dead zone exists to prevent. `σ > 0` is the
-//! classic σ-modification (Ioannou & Sun, *Robust Adaptive Control*, 1996, §8.5), offered as an
-//! option.
+//! `x̄1 tanh(x̄1/κ) > 0` whenever `x̄1 ≠ 0`, so with `σ = 0` (the default, the plain ablation)
+//! θ̂ never stops growing under noise — the parameter drift the dead zone exists to prevent.
+//! `σ > 0` is the classic σ-modification (Ioannou & Sun, *Robust Adaptive Control*, 1996,
+//! Ch. 8), offered as an option.
 //!
 //! # Controller (replaces Theorem 2's eqs. 61–76)
 //! With `V_e1 = ½ e1²`, `e1 = x̂1 − y_d` (58), eq. (59) gives

@@ -33,9 +33,9 @@
 //!
 //! # Manual and auto
 //! The observer runs in every mode with the applied input. With [`FilterPolicy::Hold`] the
-//! reference model is held and [`start_bumpless`] puts it at rest at `ŷ` (`e = 0`). The law has no
-//! state holding `u`: the first automatic output is `−(f_0 + λ v̂ + k sat(v̂/φ))/b_0`, which differs
-//! from the manual input by whatever input the plant needed at rest.
+//! reference model is held and [`start_bumpless`] puts it at rest at `ŷ` (`e = 0`). The law has
+//! no state holding `u`: the first automatic output is `−(f_0 + λ v̂ + k sat(v̂/φ))/b_0`, which
+//! differs from the manual input by whatever input the plant needed at rest.
 //!
 //! # States
 //! `[ŷ, v̂, z_r, y_d]`, the last two the reference model's.
