@@ -212,6 +212,7 @@ pub fn reference_rates(rm: &ReferenceModel, a_m: f64, r: f64) -> (f64, f64) {
 }
 
 /// The state derivative and the signals (continuous face).
+#[inline]
 #[must_use]
 pub fn evaluate(p: &Params, x: &[f64; N], inp: &Inputs, drive: Drive) -> ([f64; N], Signals) {
     let y = inp.x1;
@@ -288,6 +289,7 @@ impl Law<N> for Adrc {
     fn limits(p: &Params) -> (f64, f64) {
         (p.u_min, p.u_max)
     }
+    #[inline]
     fn evaluate(p: &Params, x: &[f64; N], inp: &Inputs, drive: Drive) -> ([f64; N], Signals) {
         evaluate(p, x, inp, drive)
     }

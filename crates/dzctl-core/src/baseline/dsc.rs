@@ -297,6 +297,7 @@ pub fn virtual_control(p: &Params, k: &KnownTerms, g_1: f64, e1: f64, yd_dot: f6
 }
 
 /// The state derivative and the signals (continuous face).
+#[inline]
 #[must_use]
 pub fn evaluate(p: &Params, x: &[f64; N], inp: &Inputs, drive: Drive) -> ([f64; N], Signals) {
     let k = &inp.known;
@@ -385,6 +386,7 @@ impl Law<N> for Dsc {
     fn limits(p: &Params) -> (f64, f64) {
         (p.u_min, p.u_max)
     }
+    #[inline]
     fn evaluate(p: &Params, x: &[f64; N], inp: &Inputs, drive: Drive) -> ([f64; N], Signals) {
         evaluate(p, x, inp, drive)
     }

@@ -214,6 +214,7 @@ pub fn integrator_rate(p: &Params, e: f64, v: f64, u: f64) -> f64 {
 }
 
 /// The state derivative `[dI/dt, dy_f/dt]` and the signals (continuous face).
+#[inline]
 #[must_use]
 pub fn evaluate(p: &Params, x: &[f64; N], inp: &Inputs, drive: Drive) -> ([f64; N], Signals) {
     let (y, r) = (inp.x1, inp.r);
@@ -283,6 +284,7 @@ impl Law<N> for Pid {
     fn limits(p: &Params) -> (f64, f64) {
         (p.u_min, p.u_max)
     }
+    #[inline]
     fn evaluate(p: &Params, x: &[f64; N], inp: &Inputs, drive: Drive) -> ([f64; N], Signals) {
         evaluate(p, x, inp, drive)
     }

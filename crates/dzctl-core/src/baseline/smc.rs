@@ -195,6 +195,7 @@ impl SignalSet for Signals {
 }
 
 /// The state derivative and the signals (continuous face).
+#[inline]
 #[must_use]
 pub fn evaluate(p: &Params, x: &[f64; N], inp: &Inputs, drive: Drive) -> ([f64; N], Signals) {
     let y = inp.x1;
@@ -271,6 +272,7 @@ impl Law<N> for Smc {
     fn limits(p: &Params) -> (f64, f64) {
         (p.u_min, p.u_max)
     }
+    #[inline]
     fn evaluate(p: &Params, x: &[f64; N], inp: &Inputs, drive: Drive) -> ([f64; N], Signals) {
         evaluate(p, x, inp, drive)
     }
