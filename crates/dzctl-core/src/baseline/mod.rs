@@ -21,6 +21,38 @@
 //!
 //! Both faces call the same formula functions.
 //!
+//! # Example
+//! ```
+//! use dzctl_core::baseline::{adrc, pid};
+//! use dzctl_core::guard::GuardOptions;
+//! use dzctl_core::{KnownTerms, Mode};
+//!
+//! // The reactor's known terms (eq. 100): f_1a = −(3 − x1)/2.
+//! let known = |x1: f64| KnownTerms { f_1a: -(3.0 - x1) / 2.0, f_1b: 0.0, f_2c: 0.0 };
+//! let p = adrc::Params {
+//!     omega_o: 60.0, omega_c: 8.0, a_m: 2.0, b_m: 10.0, b0: None, f1a_floor: 1e-6,
+//!     u_min: 0.0, u_max: 0.2,
+//! };
+//! let x0 = adrc::at_rest(&p, 0.005, &known(0.005), 0.0);
+//! let mut c = adrc::Controller::new(p, x0, Mode::Auto, GuardOptions::default()).unwrap();
+//! let out = c.step(0.005, 0.01, known(0.005), 0.0);
+//! assert!(out.u >= 0.0 && out.u <= 0.2);
+//!
+//! // Same inputs, another controller.
+//! let q = pid::Params {
+//!     k: 5.0, t_i: 0.5, t_d: 0.05, n_d: 10.0, b: 1.0,
+//!     anti_windup: pid::AntiWindup::BackCalculation { t_t: 0.2 }, u_min: 0.0, u_max: 0.2,
+//! };
+//! let mut d = pid::Controller::new(q, pid::at_rest(&q, 0.005, 0.01, 0.0), Mode::Auto,
+//!     GuardOptions::default()).unwrap();
+//! let out = d.step(f64::NAN, 0.01, known(0.005), 0.001);
+//! assert!(out.fault.is_some() && out.u.is_finite());
+//!
+//! // A bad parameter names its field.
+//! let err = adrc::Params { omega_o: -1.0, ..p }.validate().unwrap_err();
+//! assert_eq!(err.field, "omega_o");
+//! ```
+//!
 //! # The model-based input gain
 //! For the model class of the paper (eq. 4 without the unknown terms),
 //! `ẏ = dx1/dt = −f_1a x2 + f_1b` and `dx2/dt = f_2c + b u`, so
