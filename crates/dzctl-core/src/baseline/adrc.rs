@@ -57,7 +57,7 @@ pub const N: usize = 5;
 /// ADRC parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Params {
-    /// ω_o: observer bandwidth (all three ESO poles at −ω_o). Must be > 0; Gao suggests 3–10 ω_c.
+    /// ω_o: observer bandwidth (all three ESO poles at −ω_o). Must be > 0; commonly 3–10 ω_c.
     pub omega_o: f64,
     /// ω_c: closed-loop bandwidth (both poles of the tracking error at −ω_c). Must be > 0.
     pub omega_c: f64,
