@@ -255,3 +255,19 @@ fn bumpless_start_applies_without_an_open_loop_phase() {
         assert_eq!(tr.column("closed").unwrap()[0], 1.0);
     }
 }
+
+/// The printed open-loop phase of case 1 raises C_b to 0.02654 mol/L at the closure, the number
+/// `paper-case1-reachable.toml` and the docs give for why the variant exists.
+#[test]
+fn case1_open_loop_reaches_the_documented_concentration() {
+    let sc = with("paper-case1.toml", |_| {}).unwrap();
+    let mut acc = MetricsAccumulator::new(metrics_config(&sc));
+    run(&sc, &mut acc).unwrap();
+    let x1 = acc.finish().x1_at_close;
+    assert!((x1 - 0.02654).abs() < 5e-6, "{x1}");
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-case1-reachable.toml"),
+    )
+    .unwrap();
+    assert!(text.contains("0.02654 mol/L"));
+}
