@@ -516,12 +516,24 @@ impl Scenario {
                 ),
             ));
         }
-        limits::grid("simulation.output_dt", "rows", s.horizon, s.output_dt)?;
+        // a sampled run records at its samples: its rows follow the samples' limit
+        limits::grid(
+            "simulation.output_dt",
+            "rows",
+            if s.sample_time.is_some() {
+                limits::MIN_SAMPLE_INTERVALS
+            } else {
+                limits::MIN_INTERVALS
+            },
+            s.horizon,
+            s.output_dt,
+        )?;
         if let Some(ts) = s.sample_time {
             pos("simulation.sample_time", ts)?;
             limits::grid(
                 "simulation.sample_time",
                 "controller samples",
+                limits::MIN_SAMPLE_INTERVALS,
                 s.horizon,
                 ts,
             )?;
@@ -653,9 +665,12 @@ fn first_line(s: &str) -> &str {
 pub mod limits {
     use super::{serr, ScenarioError};
 
-    /// Fewest intervals of an output grid or of a sampled run over the horizon: fewer cannot show
-    /// the response, and the claims' windows would hold one or two rows.
+    /// Fewest intervals of the output grid over the horizon: fewer cannot show the response, and
+    /// the claims' windows would hold one or two rows.
     pub const MIN_INTERVALS: f64 = 10.0;
+    /// Fewest controller samples over the horizon of a sampled run (a sampling study goes up to
+    /// sample times of a fifth of the horizon; with fewer the loop is at most switched on).
+    pub const MIN_SAMPLE_INTERVALS: f64 = 4.0;
     /// Most rows of a run, and most controller samples of a sampled run.
     pub const MAX_POINTS: f64 = 5.0e7;
     /// Most RK4 steps of the plant in a sampled run (samples × sub-steps per sample).
@@ -663,19 +678,20 @@ pub mod limits {
     /// Smallest relative tolerance of the integrator.
     pub const MIN_RTOL: f64 = 1e-14;
 
-    /// `horizon / step` intervals must lie in `[MIN_INTERVALS, MAX_POINTS]`.
+    /// `horizon / step` intervals must lie in `[min, MAX_POINTS]`.
     pub(super) fn grid(
         field: &str,
         what: &str,
+        min: f64,
         horizon: f64,
         step: f64,
     ) -> Result<(), ScenarioError> {
         let n = horizon / step;
-        if n < MIN_INTERVALS {
+        if n < min {
             return Err(serr(
                 field,
                 format!(
-                    "{} = {step} gives {n:.3} interval(s) over the horizon {horizon}; at least                      {MIN_INTERVALS} are needed",
+                    "{} = {step} gives {n:.3} interval(s) over the horizon {horizon}; at least {min} are needed",
                     field.rsplit('.').next().unwrap_or(field)
                 ),
             ));
