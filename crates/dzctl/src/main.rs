@@ -5,6 +5,7 @@
 
 mod bench_cmd;
 mod error;
+mod fmu_cmd;
 mod output;
 mod paper;
 mod study_cmd;
@@ -61,6 +62,8 @@ enum Command {
     Bench(bench_cmd::BenchArgs),
     /// Run scenarios with the sampled-data controller over a range of sample times.
     SamplingStudy(study_cmd::StudyArgs),
+    /// Export the scenario's sampled-data controller as an FMI 2.0 co-simulation FMU.
+    ExportFmu(fmu_cmd::ExportFmuArgs),
 }
 
 /// A spinner on stderr (hidden when stderr is not a terminal).
@@ -149,6 +152,7 @@ fn main() -> ExitCode {
         Command::SweepMerge(a) => sweep_cmd::merge(a),
         Command::Bench(a) => bench_cmd::run(a),
         Command::SamplingStudy(a) => study_cmd::run(a),
+        Command::ExportFmu(a) => fmu_cmd::run(a),
     };
     match res {
         Ok(()) => ExitCode::SUCCESS,
