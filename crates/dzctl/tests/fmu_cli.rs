@@ -53,6 +53,9 @@ fn a_missing_fmu_binary_is_an_input_error_naming_the_build_command() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
     let e = String::from_utf8_lossy(&o.stderr);
-    assert!(e.contains("nope.so") && e.contains("cargo build --release -p dzctl-fmu"), "{e}");
+    assert!(
+        e.contains("nope.so") && e.contains("cargo build --release -p dzctl-fmu"),
+        "{e}"
+    );
     assert!(!d.join("x.fmu").exists());
 }
