@@ -18,6 +18,17 @@ ok() { echo "  ok: $1"; passed=$((passed + 1)); }
 bad() { echo "  FAILED: $1"; failed=$((failed + 1)); }
 t0=$(date +%s)
 
+# Tools of the checks below, from Debian when missing (gcc, llvm-size/objdump, valgrind).
+missing=()
+command -v gcc >/dev/null || missing+=(gcc)
+command -v llvm-objdump >/dev/null || missing+=(llvm)
+command -v valgrind >/dev/null || missing+=(valgrind)
+if [ "${#missing[@]}" -gt 0 ] && command -v apt-get >/dev/null && [ "$(id -u)" -eq 0 ]; then
+  echo "== installing ${missing[*]} (apt-get)"
+  timeout 300 apt-get update -qq && timeout 300 apt-get install -y -qq "${missing[@]}" >/dev/null ||
+    echo "  (could not install ${missing[*]}; the steps needing them say so)"
+fi
+
 echo "== C ABI: include/dzctl.h is what cbindgen generates from crates/dzctl-ffi"
 if cargo test -q -p dzctl-ffi --test header; then ok "header current"; else bad "include/dzctl.h is stale"; fi
 
@@ -63,7 +74,7 @@ if "$VENV/bin/python" .ci/fmu_check.py "$OUT/fmu/dzctl_case2.fmu" "$SCENARIO" \
 
 echo "== embedded: thumbv7em-none-eabihf (Cortex-M4F/M7F)"
 if rustup target list --installed 2>/dev/null | grep -q '^thumbv7em-none-eabihf$' ||
-  rustup target add thumbv7em-none-eabihf; then
+  timeout 180 rustup target add thumbv7em-none-eabihf; then
   if cargo build --release -p dzctl-core --target thumbv7em-none-eabihf; then
     ok "dzctl-core builds for thumbv7em-none-eabihf"
   else bad "dzctl-core for thumbv7em-none-eabihf"; fi
