@@ -32,6 +32,17 @@ fi
 echo "== C ABI: include/dzctl.h is what cbindgen generates from crates/dzctl-ffi"
 if cargo test -q -p dzctl-ffi --test header; then ok "header current"; else bad "include/dzctl.h is stale"; fi
 
+printf '#include "dzctl.h"\nint main(void) { DzctlOptions o; dzctl_options_default(&o); return o.struct_size == 0; }\n' >"$OUT/h.c"
+if gcc -std=c99 -pedantic -Wall -Wextra -Werror -fsyntax-only -Iinclude "$OUT/h.c" &&
+  gcc -std=c99 -pedantic -Wall -Werror -fsyntax-only -DDZCTL_NO_STD -Iinclude "$OUT/h.c"; then
+  ok "header compiles as C99 (hosted and DZCTL_NO_STD)"
+else bad "header does not compile as C99"; fi
+if command -v g++ >/dev/null; then
+  if g++ -x c++ -std=c++17 -Wall -Werror -fsyntax-only -Iinclude "$OUT/h.c"; then
+    ok "header compiles as C++17"
+  else bad "header does not compile as C++17"; fi
+fi
+
 echo "== static and shared libraries, FMU binary, dzctl (release)"
 cargo build --release -p dzctl-ffi -p dzctl-fmu -p dzctl
 for f in libdzctl.a libdzctl.so libdzctl_fmu.so dzctl; do

@@ -73,7 +73,8 @@ macro_rules! v {
     };
 }
 
-/// Value references of the parameters, in the order of [`VARS`].
+/// Value references of every variable, in the order of [`VARS`] (each constant is the variable of
+/// that name, documented there; hence no doc comment of its own).
 pub mod vr {
     #![allow(missing_docs)]
     pub const EPS: u32 = 1;
