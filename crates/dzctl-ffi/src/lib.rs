@@ -18,8 +18,8 @@
 //! - Errors are a [`DzctlStatus`] plus, when the caller passes one, a [`DzctlError`] naming the
 //!   field and its value, with a message, in fixed-size buffers (nothing to free).
 //! - [`dzctl_step`] returns the input to apply. It never allocates; with the `std` feature every
-//!   entry point runs under `catch_unwind`, and a handle that panicked outputs its fallback input
-//!   until [`dzctl_reset`].
+//!   entry point that runs controller code runs under `catch_unwind`, and a handle that panicked
+//!   outputs its fallback input until [`dzctl_reset`].
 //! - Without the `std` feature the crate is `no_std` (for firmware): handles live in storage the
 //!   caller provides ([`dzctl_paper_init`], sized by [`dzctl_controller_size`] and aligned to
 //!   [`dzctl_controller_align`]).
