@@ -61,6 +61,7 @@ pub struct InitialState {
 
 /// Why a parameter or initial state was rejected.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum ParamErrorKind {
     /// The value is NaN or infinite.
     NotFinite,
@@ -70,6 +71,14 @@ pub enum ParamErrorKind {
     Negative,
     /// The value must be non-zero.
     Zero,
+    /// The magnitude lies outside `[min, max]`, where the law's arithmetic is not guaranteed
+    /// finite (see [`Params::validate`]).
+    OutOfRange {
+        /// Smallest magnitude accepted.
+        min: f64,
+        /// Largest magnitude accepted.
+        max: f64,
+    },
     /// `u_min` must be strictly below `u_max` (the value of `u_max` is carried).
     NotBelowUpperLimit {
         /// The upper limit it was compared with.
@@ -103,6 +112,9 @@ impl fmt::Display for ParamError {
             ParamErrorKind::NotPositive => write!(f, "must be > 0"),
             ParamErrorKind::Negative => write!(f, "must be >= 0"),
             ParamErrorKind::Zero => write!(f, "must be non-zero"),
+            ParamErrorKind::OutOfRange { min, max } => {
+                write!(f, "its magnitude must lie in [{min:e}, {max:e}]")
+            }
             ParamErrorKind::NotBelowUpperLimit { u_max } => {
                 write!(f, "must be below u_max = {u_max}")
             }
@@ -129,7 +141,7 @@ fn finite(field: &'static str, value: f64) -> Result<f64, ParamError> {
 
 fn positive(field: &'static str, value: f64) -> Result<(), ParamError> {
     if finite(field, value)? > 0.0 {
-        Ok(())
+        magnitude(field, value)
     } else {
         Err(ParamError {
             field,
@@ -139,12 +151,67 @@ fn positive(field: &'static str, value: f64) -> Result<(), ParamError> {
     }
 }
 
+/// `|value| ∈ [MIN_MAGNITUDE, MAX_MAGNITUDE]` (see [`Params::validate`]).
+fn magnitude(field: &'static str, value: f64) -> Result<(), ParamError> {
+    let m = libm::fabs(value);
+    if (Params::MIN_MAGNITUDE..=Params::MAX_MAGNITUDE).contains(&m) {
+        Ok(())
+    } else {
+        Err(out_of_range(field, value))
+    }
+}
+
+fn out_of_range(field: &'static str, value: f64) -> ParamError {
+    ParamError {
+        field,
+        value,
+        kind: ParamErrorKind::OutOfRange {
+            min: Params::MIN_MAGNITUDE,
+            max: Params::MAX_MAGNITUDE,
+        },
+    }
+}
+
+/// A finite limit with `|value| ≤ MAX_MAGNITUDE` (zero allowed).
+fn limit(field: &'static str, value: f64) -> Result<(), ParamError> {
+    if libm::fabs(finite(field, value)?) <= Params::MAX_MAGNITUDE {
+        Ok(())
+    } else {
+        Err(out_of_range(field, value))
+    }
+}
+
 impl Params {
+    /// Smallest magnitude accepted for a gain, rate, width, time constant, `b_m` or `f1a_floor`
+    /// (see [`Params::validate`] for why).
+    pub const MIN_MAGNITUDE: f64 = 1e-30;
+    /// Largest magnitude accepted for those fields and for `u_min`, `u_max`.
+    pub const MAX_MAGNITUDE: f64 = 1e30;
+    /// Magnitude of the states, measurement, command and known terms up to which every signal
+    /// and derivative of the law is finite for every parameter set that validates (tested).
+    pub const SIGNAL_BOUND: f64 = 1e40;
+
     /// Checks every field; the first offending one is returned.
+    ///
+    /// # The range of magnitudes
+    /// Finite and positive is not enough: the law divides by ε (eqs. 46, 69, 70), by `4a_2`
+    /// (eq. 48), by τ_T1 (eq. 76), by `b_m` (eq. 85) and by `−f_1a ≥ f1a_floor` (eq. 67), and
+    /// multiplies gains into signals (`k_o f_v1`, `k_c2 f_1a² e2`). A subnormal ε or τ_T1 makes
+    /// `1/ε` infinite and the controller faults on every sample; `k_c2 = 1e308` makes `u_nc`
+    /// infinite for any non-zero `e2`. The longest product of constants in one term of `u_nc` has
+    /// four factors, e.g. `(1/b_m)(1/τ_T1)(1/f1a_floor)(1/a_2)` in `sat_e1·dT_1f/dt` through
+    /// `T_1 ∋ f_1a² f_v1/(4a_2 f1a_floor)`, and at most the fourth power of a signal. With every
+    /// such constant's magnitude in `[MIN_MAGNITUDE, MAX_MAGNITUDE] = [1e-30, 1e30]` (and
+    /// `|u_min|, |u_max| ≤ 1e30`) such a term is at most `1e120 · S⁴`, finite for signals up to
+    /// `S = SIGNAL_BOUND = 1e40`; a property test draws parameter sets over the whole range and
+    /// checks that every signal and derivative is finite. The range is far wider than any unit
+    /// system needs (Table 1 spans 5e-5 … 10) and keeps `10·τ_T1` (the default
+    /// [`crate::Options::max_substep`]) finite.
     ///
     /// # Errors
     /// A [`ParamError`] naming the field when a value is non-finite, a gain, rate, width or time
-    /// constant is not positive, `b_m = 0`, or `u_min ≥ u_max`.
+    /// constant is not positive, `b_m = 0`, a magnitude is outside the range above
+    /// ([`ParamErrorKind::OutOfRange`]), or `u_min ≥ u_max`.
     pub fn validate(&self) -> Result<(), ParamError> {
         positive("eps", self.eps)?;
         positive("k_o", self.k_o)?;
@@ -163,8 +230,9 @@ impl Params {
                 kind: ParamErrorKind::Zero,
             });
         }
-        finite("u_min", self.u_min)?;
-        finite("u_max", self.u_max)?;
+        magnitude("b_m", self.b_m)?;
+        limit("u_min", self.u_min)?;
+        limit("u_max", self.u_max)?;
         if self.u_min >= self.u_max {
             return Err(ParamError {
                 field: "u_min",

@@ -296,3 +296,187 @@ fn condition_report_passing_set_and_f1a_range() {
     assert_eq!(reactor.f1a_sign.verdict, Verdict::Holds);
     assert_eq!(reactor.f1a_sign.value, 1.49);
 }
+
+// ---------------------------------------------------------------------------------------------
+// Values that are finite and positive but cannot work
+// ---------------------------------------------------------------------------------------------
+
+/// Every field whose magnitude is bounded (the positive fields, `b_m`), with a setter each.
+fn bounded_fields() -> Vec<(&'static str, SetParam)> {
+    let mut v: Vec<(&'static str, SetParam)> = POSITIVE.to_vec();
+    v.push(("b_m", |p, v| p.b_m = v));
+    v
+}
+
+/// Subnormal widths, poles, time constants and gains (1/ε, 1/(4a_2), 1/τ_T1, 1/b_m overflow) and
+/// gains near `f64::MAX` (k_c2·f_1a²·e2, k_o·f_v1 overflow) pass a finiteness check but make the
+/// controller fault on every sample: validation names the field and says why.
+#[test]
+fn degenerate_magnitudes_are_rejected_naming_the_field() {
+    for (field, set) in bounded_fields() {
+        for v in [5e-324, 1e-310, 1e-40, 1e40, 1e308, f64::MAX] {
+            let mut p = case2();
+            set(&mut p, v);
+            let kind = ParamErrorKind::OutOfRange {
+                min: Params::MIN_MAGNITUDE,
+                max: Params::MAX_MAGNITUDE,
+            };
+            expect_err(p.validate(), field, v, Some(kind));
+            let r = Controller::new(p, zero_init(), Mode::Auto, Options::default()).map(|_| ());
+            expect_err(r, field, v, Some(kind));
+            let text = p.validate().unwrap_err().to_string();
+            assert!(text.contains("1e-30") && text.contains("1e30"), "{text}");
+        }
+        // the ends of the range are accepted
+        for v in [Params::MIN_MAGNITUDE, Params::MAX_MAGNITUDE] {
+            let mut p = case2();
+            set(&mut p, v);
+            assert!(p.validate().is_ok(), "{field} = {v} rejected");
+        }
+    }
+    // b_m negative: the magnitude counts
+    let p = Params {
+        b_m: -5e-324,
+        ..case2()
+    };
+    expect_err(p.validate(), "b_m", -5e-324, None);
+    // input limits: any finite value up to the bound, zero included
+    for (lo, hi) in [(-1e31, 0.2), (0.0, 1e31), (-f64::MAX, f64::MAX)] {
+        let p = Params {
+            u_min: lo,
+            u_max: hi,
+            ..case2()
+        };
+        let e = p.validate().expect_err("huge input limit accepted");
+        assert!(e.field == "u_min" || e.field == "u_max", "{e}");
+    }
+}
+
+/// `τ_T1 = 1e308` used to fail as "invalid `max_substep` = inf" (10·τ_T1 overflowed, a field the
+/// caller never set): the field named is the user's.
+#[test]
+fn huge_tau_t1_is_named_as_tau_t1() {
+    let p = Params {
+        tau_t1: 1e308,
+        ..case2()
+    };
+    let e = Controller::new(p, zero_init(), Mode::Auto, Options::default())
+        .map(|_| ())
+        .unwrap_err();
+    assert_eq!(e.field, "tau_t1", "{e}");
+}
+
+/// The shipped parameter sets sit well inside the range.
+#[test]
+fn mass_spring_damper_and_case1_are_valid() {
+    let msd = Params {
+        eps: 0.01,
+        k_o: 5.0,
+        a_2: 2.0,
+        gamma_a: 10.0,
+        gamma_b: 10.0,
+        k_c1: 1.0,
+        k_c2: 2.0,
+        tau_t1: 0.01,
+        k_f: 0.05,
+        a_m: 2.0,
+        b_m: 1.0,
+        u_min: -10.0,
+        u_max: 10.0,
+        f1a_floor: 1e-6,
+    };
+    assert!(msd.validate().is_ok());
+    assert!(table1(0.001, 0.12, 0.0009, 1.0, 0.001).validate().is_ok());
+}
+
+mod in_range {
+    use super::*;
+    use dzctl_core::{Drive, Inputs, KnownTerms, LoopState};
+    use proptest::prelude::*;
+
+    /// A magnitude log-uniform in `[MIN_MAGNITUDE, MAX_MAGNITUDE]`.
+    fn magnitude() -> impl Strategy<Value = f64> {
+        let (lo, hi) = (Params::MIN_MAGNITUDE.log10(), Params::MAX_MAGNITUDE.log10());
+        prop_oneof![
+            2 => (lo..=hi).prop_map(|e| 10f64.powf(e)),
+            1 => Just(Params::MIN_MAGNITUDE),
+            1 => Just(Params::MAX_MAGNITUDE),
+        ]
+        .prop_map(|v| v.clamp(Params::MIN_MAGNITUDE, Params::MAX_MAGNITUDE))
+    }
+
+    /// A signal of either sign with magnitude up to `Params::SIGNAL_BOUND`, or zero.
+    fn signal() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            1 => Just(0.0),
+            1 => Just(Params::SIGNAL_BOUND),
+            1 => Just(-Params::SIGNAL_BOUND),
+            4 => ((-Params::SIGNAL_BOUND.log10()..=Params::SIGNAL_BOUND.log10()), any::<bool>())
+                .prop_map(|(e, neg)| if neg { -(10f64.powf(e)) } else { 10f64.powf(e) }),
+        ]
+        .prop_map(|v| v.clamp(-Params::SIGNAL_BOUND, Params::SIGNAL_BOUND))
+    }
+
+    fn params() -> impl Strategy<Value = Params> {
+        (
+            prop::collection::vec(magnitude(), 12),
+            any::<bool>(),
+            (signal(), signal()),
+        )
+            .prop_map(|(m, neg_b, (a, b))| {
+                let lim = |v: f64| v.clamp(-Params::MAX_MAGNITUDE, Params::MAX_MAGNITUDE);
+                let (mut u_min, mut u_max) = (lim(a.min(b)), lim(a.max(b)));
+                if u_min >= u_max {
+                    (u_min, u_max) = (-1.0, 1.0);
+                }
+                Params {
+                    eps: m[0],
+                    k_o: m[1],
+                    a_2: m[2],
+                    gamma_a: m[3],
+                    gamma_b: m[4],
+                    k_c1: m[5],
+                    k_c2: m[6],
+                    tau_t1: m[7],
+                    k_f: m[8],
+                    a_m: m[9],
+                    b_m: if neg_b { -m[10] } else { m[10] },
+                    u_min,
+                    u_max,
+                    f1a_floor: m[11],
+                }
+            })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 2000, failure_persistence: None, ..ProptestConfig::default() })]
+
+        /// Every parameter set that validates gives a finite law (every signal and derivative of
+        /// eqs. 7, 48, 54, 58–85) for states, measurement, command and known terms of magnitude
+        /// up to `Params::SIGNAL_BOUND`: what the range in `Params::validate` guarantees.
+        #[test]
+        fn valid_params_give_a_finite_law(
+            p in params(),
+            s in prop::collection::vec(signal(), 12),
+            auto in any::<bool>(),
+        ) {
+            prop_assume!(p.validate().is_ok());
+            let st = LoopState::from_array(&[s[0], s[1], s[2], s[3], s[4].abs(), s[5], s[6]]);
+            let inp = Inputs {
+                x1: s[7],
+                r: s[8],
+                known: KnownTerms { f_1a: s[9], f_1b: s[10], f_2c: s[11] },
+            };
+            let drive = if auto {
+                Drive::Auto
+            } else {
+                Drive::Manual { u: p.u_min, filters: dzctl_core::FilterPolicy::Run }
+            };
+            let (d, sig) = st.evaluate(&p, &inp, drive);
+            prop_assert!(d.is_finite(), "derivative {:?} for {:?}, {:?}", d, p, inp);
+            prop_assert!(sig.u_nc.is_finite(), "u_nc = {} for {:?}, {:?}", sig.u_nc, p, inp);
+            prop_assert!(sig.t1.is_finite() && sig.dx2df.is_finite() && sig.e2.is_finite());
+            prop_assert!(st.observer.x1_rate_bound(&p, &inp.known).is_finite());
+        }
+    }
+}
