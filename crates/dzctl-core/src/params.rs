@@ -79,6 +79,21 @@ pub enum ParamErrorKind {
         /// Largest magnitude accepted.
         max: f64,
     },
+    /// The lower end of a range must be strictly below its upper end (carried).
+    NotBelowUpperEnd {
+        /// The upper end of the range.
+        upper: f64,
+    },
+    /// The value must be at least `min`.
+    BelowMinimum {
+        /// The smallest value accepted.
+        min: f64,
+    },
+    /// The value must be at most `max`.
+    AboveMaximum {
+        /// The largest value accepted.
+        max: f64,
+    },
     /// `u_min` must be strictly below `u_max` (the value of `u_max` is carried).
     NotBelowUpperLimit {
         /// The upper limit it was compared with.
@@ -115,6 +130,11 @@ impl fmt::Display for ParamError {
             ParamErrorKind::OutOfRange { min, max } => {
                 write!(f, "its magnitude must lie in [{min:e}, {max:e}]")
             }
+            ParamErrorKind::NotBelowUpperEnd { upper } => {
+                write!(f, "the lower end must be below the upper end {upper}")
+            }
+            ParamErrorKind::BelowMinimum { min } => write!(f, "must be >= {min}"),
+            ParamErrorKind::AboveMaximum { max } => write!(f, "must be <= {max}"),
             ParamErrorKind::NotBelowUpperLimit { u_max } => {
                 write!(f, "must be below u_max = {u_max}")
             }
@@ -139,7 +159,8 @@ fn finite(field: &'static str, value: f64) -> Result<f64, ParamError> {
     }
 }
 
-fn positive(field: &'static str, value: f64) -> Result<(), ParamError> {
+/// Finite, `> 0`, and with magnitude in `[MIN_MAGNITUDE, MAX_MAGNITUDE]`.
+pub(crate) fn positive(field: &'static str, value: f64) -> Result<(), ParamError> {
     if finite(field, value)? > 0.0 {
         magnitude(field, value)
     } else {

@@ -41,7 +41,7 @@ use core::fmt;
 use crate::expint::EtdCoeffs;
 use crate::known::KnownTerms;
 use crate::law::{Drive, FilterPolicy, Inputs, LoopState, Signals};
-use crate::params::{InitialState, ParamError, ParamErrorKind, Params};
+use crate::params::{positive, InitialState, ParamError, ParamErrorKind, Params};
 use crate::reference::ReferenceModel;
 
 /// Operating mode.
@@ -58,6 +58,7 @@ pub enum Mode {
 
 /// A bad sample, and what was wrong with it.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum Fault {
     /// The measurement x1 was NaN or infinite.
     Measurement(f64),
@@ -76,6 +77,35 @@ pub enum Fault {
     State,
     /// The control law gave a non-finite u_nc.
     Control(f64),
+    /// A finite measurement or command outside its plausible range ([`Options::x1_range`],
+    /// [`Options::r_range`]).
+    OutOfRange {
+        /// `x1` or `r`.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// Lower end of the range.
+        min: f64,
+        /// Upper end of the range.
+        max: f64,
+    },
+    /// The measurement changed faster than [`Options::x1_max_rate`] since the last accepted one.
+    Rate {
+        /// The measurement.
+        value: f64,
+        /// The last accepted measurement.
+        last: f64,
+        /// The largest change allowed over the time since then, `x1_max_rate · elapsed`.
+        max_change: f64,
+    },
+    /// The sample time exceeded [`Options::max_dt`]; its time is not integrated (as for
+    /// [`Fault::SampleTime`]).
+    SampleTimeTooLong {
+        /// The sample time.
+        dt: f64,
+        /// The limit.
+        max_dt: f64,
+    },
 }
 
 impl fmt::Display for Fault {
@@ -89,6 +119,25 @@ impl fmt::Display for Fault {
             Fault::SampleTime(v) => write!(f, "sample time dt = {v} is not a finite number >= 0"),
             Fault::State => write!(f, "integration gave a non-finite state"),
             Fault::Control(v) => write!(f, "control law gave u_nc = {v}"),
+            Fault::OutOfRange {
+                field,
+                value,
+                min,
+                max,
+            } => write!(f, "{field} = {value} is outside its range [{min}, {max}]"),
+            Fault::Rate {
+                value,
+                last,
+                max_change,
+            } => write!(
+                f,
+                "measurement x1 = {value} changed by {} from the last accepted {last} \
+                 (at most {max_change} allowed by x1_max_rate)",
+                value - last
+            ),
+            Fault::SampleTimeTooLong { dt, max_dt } => {
+                write!(f, "sample time dt = {dt} exceeds max_dt = {max_dt}")
+            }
         }
     }
 }
@@ -109,6 +158,42 @@ pub struct Options {
     pub max_substep: Option<f64>,
     /// Most sub-steps in one sample (bounds the cost of a step), at least 1.
     pub max_substeps: u32,
+    /// Plausibility guard (off by default): a finite measurement outside `[min, max]` is a
+    /// [`Fault::OutOfRange`] (field `x1`). Use the physical range of the sensor or the state.
+    pub x1_range: Option<(f64, f64)>,
+    /// Plausibility guard (off by default): a measurement that differs from the last accepted
+    /// one by more than `x1_max_rate · elapsed` (elapsed: the time since that sample) is a
+    /// [`Fault::Rate`]. See [`Options::x1_reanchor_samples`] for how a lasting change is
+    /// accepted.
+    pub x1_max_rate: Option<f64>,
+    /// With [`Options::x1_max_rate`]: after this many consecutive rate-rejected samples that agree
+    /// with one another (each within the rate limit of the one before), the measurement is
+    /// accepted as the new level (re-anchored). An isolated spike is rejected; a lasting step of
+    /// the measurement is accepted after this many samples, so the loop is never locked out.
+    /// At least 2; default 5 (below the default [`Options::fault_hold_samples`], so the held
+    /// input, not the fallback, bridges the re-anchoring).
+    pub x1_reanchor_samples: u32,
+    /// Plausibility guard (off by default): a finite command outside `[min, max]` is a
+    /// [`Fault::OutOfRange`] (field `r`).
+    pub r_range: Option<(f64, f64)>,
+    /// Plausibility guard (off by default): a sample time above this is a
+    /// [`Fault::SampleTimeTooLong`]; like a negative `dt`, its time is not integrated (a clock
+    /// jump must not integrate the observer over a fictitious interval).
+    pub max_dt: Option<f64>,
+    /// Parameter projection (off by default): each θ̂_i is kept at or below `theta_max[i]`.
+    ///
+    /// **A departure from the paper**, which uses the pure integral law (54), `dθ̂/dt = Γ|f_v1|φ`;
+    /// it is off in the paper's scenarios. Since `Γ|f_v1|φ ≥ 0`, θ̂ never decreases under (54),
+    /// so one outlier that drives `|f_v1|` up leaves θ̂ (and the term `sat_x1 φᵀθ̂` of g_1, eq. 48)
+    /// large for good. The remedy of robust adaptive control is the projection of the update law
+    /// onto a convex set known to contain the true parameter (Ioannou & Sun, *Robust Adaptive
+    /// Control*, 1996, Section 8.5, "projection"; Krstić, Kanellakopoulos & Kokotović, *Nonlinear
+    /// and Adaptive Control Design*, 1995, Appendix E): here the box `θ̂ ≤ θ_max`, on whose face
+    /// the (outward) update is set to zero. The sampled step clips θ̂ to the box after every
+    /// integration sub-step, the exact projection for a box. The Lyapunov argument of Theorem 1
+    /// is kept as long as the true bounds `μ̄` (eq. 41) lie in the box (projection never increases
+    /// the parameter error). Each component must be > 0 and the initial θ̂ within the box.
+    pub theta_max: Option<[f64; 2]>,
 }
 
 impl Default for Options {
@@ -119,6 +204,12 @@ impl Default for Options {
             fault_fallback_u: None,
             max_substep: None,
             max_substeps: 64,
+            x1_range: None,
+            x1_max_rate: None,
+            x1_reanchor_samples: 5,
+            r_range: None,
+            max_dt: None,
+            theta_max: None,
         }
     }
 }
@@ -136,6 +227,11 @@ pub struct Output {
     pub consecutive_faults: u32,
     /// True when the fallback input is applied.
     pub fallback_active: bool,
+    /// True when a θ̂ component is held at its bound [`Options::theta_max`] (projection active).
+    pub theta_at_bound: bool,
+    /// True when this sample's measurement was accepted as a new level after
+    /// [`Options::x1_reanchor_samples`] consecutive rate-rejected samples.
+    pub reanchored: bool,
 }
 
 impl Output {
@@ -210,6 +306,17 @@ pub struct Controller {
     /// Derivative of the five integrated states at the committed state, from the last output's
     /// evaluation (same inputs, same applied u): the first stage of the next step.
     d0: Option<[f64; 5]>,
+    /// The last rate-rejected measurement, the time elapsed since it, and the number of
+    /// consecutive rate-rejected samples that agree with one another (see
+    /// [`Options::x1_reanchor_samples`]).
+    rate_probe: Option<RateProbe>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct RateProbe {
+    x1: f64,
+    since: f64,
+    streak: u32,
 }
 
 impl Controller {
@@ -250,6 +357,7 @@ impl Controller {
                 kind: ParamErrorKind::NotPositive,
             });
         }
+        check_guards(&opts, &init)?;
         let state = LoopState::from_initial(&init);
         Ok(Self {
             p,
@@ -266,6 +374,7 @@ impl Controller {
             cache: None,
             x1_cache: None,
             d0: None,
+            rate_probe: None,
         })
     }
 
@@ -305,11 +414,38 @@ impl Controller {
         if !(dt.is_finite() && dt >= 0.0) {
             return self.fault(Fault::SampleTime(dt), 0.0);
         }
+        if let Some(max_dt) = self.opts.max_dt {
+            if dt > max_dt {
+                return self.fault(Fault::SampleTimeTooLong { dt, max_dt }, 0.0);
+            }
+        }
         if !x1.is_finite() {
             return self.fault(Fault::Measurement(x1), dt);
         }
+        if let Some((min, max)) = self.opts.x1_range {
+            if !(min..=max).contains(&x1) {
+                let f = Fault::OutOfRange {
+                    field: "x1",
+                    value: x1,
+                    min,
+                    max,
+                };
+                return self.fault(f, dt);
+            }
+        }
         if !r.is_finite() {
             return self.fault(Fault::Command(r), dt);
+        }
+        if let Some((min, max)) = self.opts.r_range {
+            if !(min..=max).contains(&r) {
+                let f = Fault::OutOfRange {
+                    field: "r",
+                    value: r,
+                    min,
+                    max,
+                };
+                return self.fault(f, dt);
+            }
         }
         if !known.is_finite() {
             for (field, value) in [
@@ -322,6 +458,37 @@ impl Controller {
                 }
             }
         }
+        let mut reanchored = false;
+        if let (Some(rate), Some(prev)) = (self.opts.x1_max_rate, self.prev) {
+            let elapsed: f64 = self.gap.dt[..self.gap.n].iter().sum::<f64>() + dt;
+            let max_change = rate * elapsed;
+            if libm::fabs(x1 - prev.x1) > max_change {
+                // Consecutive rejected samples that agree with one another are a new level.
+                let streak = match self.rate_probe {
+                    Some(pr) if libm::fabs(x1 - pr.x1) <= rate * (pr.since + dt) => {
+                        pr.streak.saturating_add(1)
+                    }
+                    _ => 1,
+                };
+                if streak >= self.opts.x1_reanchor_samples {
+                    reanchored = true;
+                } else {
+                    let f = Fault::Rate {
+                        value: x1,
+                        last: prev.x1,
+                        max_change,
+                    };
+                    let out = self.fault(f, dt);
+                    self.rate_probe = Some(RateProbe {
+                        x1,
+                        since: 0.0,
+                        streak,
+                    });
+                    return out;
+                }
+            }
+        }
+        self.rate_probe = None;
         let cur = Sample { x1, r, known };
         let mut next = self.state;
         if let (Some(prev), 0) = (self.prev, self.gap.n) {
@@ -393,11 +560,24 @@ impl Controller {
             fault: None,
             consecutive_faults: 0,
             fallback_active: false,
+            theta_at_bound: self.theta_at_bound(),
+            reanchored,
         }
+    }
+
+    /// True when a θ̂ component sits at its bound of [`Options::theta_max`].
+    fn theta_at_bound(&self) -> bool {
+        let th = self.state.observer.theta_hat;
+        self.opts
+            .theta_max
+            .is_some_and(|m| th[0] >= m[0] || th[1] >= m[1])
     }
 
     fn fault(&mut self, fault: Fault, dt: f64) -> Output {
         self.gap.push(dt, self.u_applied);
+        if let Some(pr) = &mut self.rate_probe {
+            pr.since += dt;
+        }
         self.d0 = None;
         self.consecutive_faults = self.consecutive_faults.saturating_add(1);
         let fallback_active = matches!(self.mode, Mode::Auto)
@@ -416,6 +596,8 @@ impl Controller {
             fault: Some(fault),
             consecutive_faults: self.consecutive_faults,
             fallback_active,
+            theta_at_bound: self.theta_at_bound(),
+            reanchored: false,
         }
     }
 
@@ -570,7 +752,68 @@ impl Controller {
             y1[i] = a[i] + coeffs[i].h_phi2 * (n1[i] - n0[i]);
         }
         set_five(st, &y1, ref_end);
+        // Projection onto θ̂ ≤ θ_max (Options::theta_max): θ̂ only grows under eq. (54), so the
+        // box's upper faces are the only ones it can leave by.
+        if let Some(m) = self.opts.theta_max {
+            for (th, max) in st.observer.theta_hat.iter_mut().zip(m) {
+                if *th > max {
+                    *th = max;
+                }
+            }
+        }
     }
+}
+
+/// Checks the plausibility guards of [`Options`] and the initial θ̂ against
+/// [`Options::theta_max`].
+fn check_guards(o: &Options, init: &InitialState) -> Result<(), ParamError> {
+    for (field, range) in [("x1_range", o.x1_range), ("r_range", o.r_range)] {
+        if let Some((min, max)) = range {
+            for v in [min, max] {
+                if !v.is_finite() {
+                    return Err(ParamError {
+                        field,
+                        value: v,
+                        kind: ParamErrorKind::NotFinite,
+                    });
+                }
+            }
+            if min >= max {
+                return Err(ParamError {
+                    field,
+                    value: min,
+                    kind: ParamErrorKind::NotBelowUpperEnd { upper: max },
+                });
+            }
+        }
+    }
+    if let Some(v) = o.x1_max_rate {
+        positive("x1_max_rate", v)?;
+    }
+    if o.x1_reanchor_samples < 2 {
+        return Err(ParamError {
+            field: "x1_reanchor_samples",
+            value: f64::from(o.x1_reanchor_samples),
+            kind: ParamErrorKind::BelowMinimum { min: 2.0 },
+        });
+    }
+    if let Some(v) = o.max_dt {
+        positive("max_dt", v)?;
+    }
+    if let Some(m) = o.theta_max {
+        positive("theta_max[0]", m[0])?;
+        positive("theta_max[1]", m[1])?;
+        for (i, field) in ["theta_hat[0]", "theta_hat[1]"].into_iter().enumerate() {
+            if init.theta_hat[i] > m[i] {
+                return Err(ParamError {
+                    field,
+                    value: init.theta_hat[i],
+                    kind: ParamErrorKind::AboveMaximum { max: m[i] },
+                });
+            }
+        }
+    }
+    Ok(())
 }
 
 fn five(s: &LoopState) -> [f64; 5] {

@@ -68,6 +68,11 @@ fn samples(n: usize) -> Vec<Sample> {
                 67 => s.known.f_2c = f64::NEG_INFINITY,
                 71 => s.dt = -0.001,
                 83 => s.dt = f64::NAN,
+                // finite but implausible: caught by the guards of the third controller only
+                7 => s.x1 += 0.3,
+                89 => s.x1 = 5.0,
+                91 => s.r = 9.0,
+                95 => s.dt = 0.5,
                 _ => {}
             }
             if (2000..2015).contains(&k) {
@@ -110,6 +115,12 @@ fn step_and_evaluate_allocate_nothing() {
             manual_filters: FilterPolicy::Run,
             fault_hold_samples: 3,
             fault_fallback_u: Some(0.05),
+            // every plausibility guard on, so their paths are counted too
+            x1_range: Some((-0.1, 0.4)),
+            x1_max_rate: Some(2.0),
+            r_range: Some((-0.1, 0.4)),
+            max_dt: Some(0.2),
+            theta_max: Some([0.05, 0.05]),
             ..Options::default()
         },
     )
