@@ -35,6 +35,18 @@
 //! gap with the input output over it (the held `u`, then the fallback or a new manual `u`). A
 //! non-finite state after integration or a non-finite `u_nc` is a fault of the same kind.
 //! The output `u` is always finite and within `[u_min, u_max]`. `step` never allocates or panics.
+//!
+//! # Plausibility guards
+//! A *finite* bad sample passes the checks above, and one is enough to ruin a run: the update law
+//! (54) only ever increases θ̂, so one measurement `x1 = 1e10` leaves θ̂ near 1e30 for good. The
+//! guards of [`Options`] reject such samples as faults of the same kind (state untouched, u held,
+//! then the fallback): [`Options::x1_range`] and [`Options::r_range`] ([`Fault::OutOfRange`]),
+//! [`Options::x1_max_rate`] ([`Fault::Rate`], with re-anchoring after
+//! [`Options::x1_reanchor_samples`] agreeing samples so that a lasting change is accepted),
+//! [`Options::max_dt`] ([`Fault::SampleTimeTooLong`], its time not integrated), and the
+//! projection [`Options::theta_max`] of θ̂ (a departure from the paper). Each is off by default,
+//! so the paper's scenarios are unchanged bit for bit; checks run in the order dt, x1, r, known
+//! terms, rate. docs/RELIABILITY.md measures what each buys against one bad sample.
 
 use core::fmt;
 
