@@ -18,6 +18,7 @@ pub mod command;
 pub mod figures;
 pub mod integrate;
 pub mod metrics;
+pub mod performance;
 pub mod ph;
 pub mod plant;
 pub mod plot;
