@@ -154,3 +154,24 @@ fn file_errors_carry_the_file_name() {
     let e = Scenario::load(std::path::Path::new("/nonexistent/x.toml")).unwrap_err();
     assert!(e.to_string().starts_with("/nonexistent/x.toml: "), "{e}");
 }
+
+/// Values that are finite and positive but break the law's arithmetic (issue: `k_c2 = 1e308`
+/// ran to the end with `u_nc = inf` on every row; `tau_t1 = 1e308` was reported as
+/// `max_substep`): the scenario is rejected naming the user's field.
+#[test]
+fn absurd_magnitudes_are_rejected_naming_the_field() {
+    for (key, line) in [
+        ("k_c2", "k_c2 = 1e308"),
+        ("tau_t1", "tau_t1 = 1e308"),
+        ("eps", "eps = 5e-324"),
+        ("a_2", "a_2 = 5e-324"),
+        ("b_m", "b_m = 5e-324"),
+        ("k_o", "k_o = 1.7976931348623157e308"),
+        ("k_f", "k_f = 1.7976931348623157e308"),
+    ] {
+        let e = err(&with_line(CASE2, key, line));
+        let s = e.to_string();
+        assert!(s.contains(key) && s.contains("magnitude"), "{key}: {s}");
+        assert!(!s.contains("max_substep"), "{s}");
+    }
+}
