@@ -693,6 +693,63 @@ proptest! {
     }
 }
 
+fn guard_options() -> impl Strategy<Value = Options> {
+    (
+        prop::option::of((-0.1f64..0.05, 0.1f64..1.0)),
+        prop::option::of(0.01f64..10.0),
+        2u32..8,
+        prop::option::of((-0.1f64..0.005, 0.02f64..1.0)),
+        prop::option::of(1e-3f64..1.0),
+        prop::option::of((1e-4f64..1.0, 1e-4f64..1.0)),
+    )
+        .prop_map(|(x1_range, x1_max_rate, n, r_range, max_dt, th)| Options {
+            x1_range,
+            x1_max_rate,
+            x1_reanchor_samples: n,
+            r_range,
+            max_dt,
+            theta_max: th.map(|(a, b)| [a, b]),
+            ..Options::default()
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// The same with plausibility guards on: u finite and within the limits, θ̂ within its
+    /// projection box, every rejected sample a fault that leaves the state untouched.
+    #[test]
+    fn guarded_u_always_finite_and_within_limits(
+        opts in guard_options(),
+        seq in prop::collection::vec(sample(), 1..60),
+    ) {
+        let p = case2();
+        let mut c = Controller::new(p, zero_init(), Mode::Auto, opts).unwrap();
+        for s in &seq {
+            match s.manual {
+                Some(u) => c.set_mode(Mode::Manual { u }).unwrap(),
+                None => c.set_mode(Mode::Auto).unwrap(),
+            }
+            let before = *c.state();
+            let out = c.step(s.x1, s.r, s.known, s.dt);
+            let u = out.u();
+            prop_assert!(u.is_finite() && u >= p.u_min && u <= p.u_max, "u = {} after {:?}", u, s);
+            prop_assert!(c.state().is_finite(), "state not finite after {:?}", s);
+            prop_assert_eq!(out.fault.is_some(), out.consecutive_faults > 0);
+            if let Some(m) = opts.theta_max {
+                let th = c.state().observer.theta_hat;
+                prop_assert!(th[0] <= m[0] && th[1] <= m[1], "θ̂ = {:?} above {:?}", th, m);
+            }
+            if matches!(
+                out.fault,
+                Some(Fault::OutOfRange { .. } | Fault::Rate { .. } | Fault::SampleTimeTooLong { .. })
+            ) {
+                prop_assert_eq!(*c.state(), before, "state changed by a rejected sample");
+            }
+        }
+    }
+}
+
 /// Found by `u_always_finite_and_within_limits` (shrunk): an auto sample with a huge known drift
 /// followed, after a huge dt, by a manual sample with `FilterPolicy::Hold` and f_1a = 0. The
 /// integration stays finite (θ̂2 ≈ 7.5e305), but the bumpless restart sets T_1f = T_1, and T_1
