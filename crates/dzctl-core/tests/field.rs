@@ -63,7 +63,20 @@ struct Run {
     u: Vec<f64>,
     x1: Vec<f64>,
     theta: Vec<[f64; 2]>,
+    /// x̂1 − x1 (the observer error x̄1).
+    x1_bar: Vec<f64>,
     faults: Vec<Option<Fault>>,
+}
+
+impl Run {
+    /// Samples after K_BAD until |x̄1| ≤ ε (back in the observer's dead zone); `None` if never.
+    fn x1_bar_back(&self) -> Option<usize> {
+        let eps = case2().eps;
+        self.x1_bar[K_BAD + 1..]
+            .iter()
+            .position(|v| v.abs() <= eps)
+            .map(|k| k + 1)
+    }
 }
 
 /// The sampled closed loop: reactor of eq. (98) with constant volume and A_cbi = 0.08, open loop
@@ -79,6 +92,7 @@ fn run(opts: Options, bad: Bad) -> Run {
         u: Vec::with_capacity(n + 1),
         x1: Vec::with_capacity(n + 1),
         theta: Vec::with_capacity(n + 1),
+        x1_bar: Vec::with_capacity(n + 1),
         faults: Vec::with_capacity(n + 1),
     };
     for k in 0..=n {
@@ -104,6 +118,7 @@ fn run(opts: Options, bad: Bad) -> Run {
         out.u.push(u);
         out.x1.push(x[0]);
         out.theta.push(c.state().observer.theta_hat);
+        out.x1_bar.push(c.state().observer.x1_hat - x[0]);
         out.faults.push(o.fault);
         if k < n {
             plant.advance_held(t, &mut x, u, DT, 4);
@@ -267,9 +282,9 @@ fn outlier_within_range_is_caught_by_the_rate_guard() {
 
 /// Projection alone (no measurement guard): the outlier gets through; θ̂ stays at its bound
 /// instead of 1e30, but the loop does not recover within the run, because the outlier also threw
-/// x̂1 to ~1e10 and outside the band x̂1 returns only at the observer's linear rate
-/// `k_o + f_1a²/(4a_2) ≈ 0.26 /min` (eq. 48). Projection bounds the damage to θ̂; only a
-/// measurement guard keeps the sample out of the observer.
+/// x̂1 to ~3e23 and outside the dead zone x̂1 returns only at about the observer's outer rate
+/// (measured 0.23 /min; `k_o + f_1a²/(4a_2) ≈ 0.26 /min`, eq. 48). Projection bounds the damage to
+/// θ̂; only a measurement guard keeps the sample out of the observer.
 #[test]
 fn projection_alone_bounds_theta_but_not_x1_hat() {
     let clean = run(off(), Bad::None);
@@ -289,6 +304,26 @@ fn projection_alone_bounds_theta_but_not_x1_hat() {
         "{d:?} vs {du:?}"
     );
     assert!(d.recover.is_none(), "{d:?}");
+    // Where x̂1 is. The outlier's interval throws x̂1 to ~3e24 (the step's second stage sees
+    // f_1a ≈ 5e9 at the outlier). With θ̂ unbounded, the exponential step's linear part
+    // λ ≈ 1.1 φᵀθ̂/ε (ObserverState::x1_rate_bound) moves x̂1 by about ε per sample, so it stays
+    // there; with θ̂ bounded, x̂1 decays at about the outer rate k_o + f_1a²/(4a_2) ≈ 0.26 /min.
+    let xb_u = &unguarded.x1_bar;
+    let xb_p = &projected.x1_bar;
+    let n = xb_u.len() - 1;
+    println!(
+        "x1 = 1e10: x̄1 after the outlier {:.3e} / {:.3e}, at the end {:.3e} / {:.3e} \
+         (guards off / projection only)",
+        xb_u[K_BAD + 1],
+        xb_p[K_BAD + 1],
+        xb_u[n],
+        xb_p[n]
+    );
+    assert!(unguarded.x1_bar_back().is_none() && projected.x1_bar_back().is_none());
+    assert!(xb_u[n] > 1e24 && (xb_u[n] / xb_u[K_BAD + 1] - 1.0).abs() < 1e-3);
+    let rate = (xb_p[K_BAD + 1] / xb_p[n]).ln() / ((n - K_BAD - 1) as f64 * DT);
+    println!("x1 = 1e10, projection only: x̄1 decays at {rate:.4} /min");
+    assert!((0.2..0.3).contains(&rate), "{rate}");
 }
 
 /// One command `r = 1e300`: without guards the reference model (held r over the interval) throws
