@@ -51,6 +51,19 @@
 // Fault code: the handle panicked earlier (a defect) and outputs its fallback until reset.
 #define DZCTL_FAULT_POISONED 7
 
+// Fault code: the measurement or the command lay outside its plausible range
+// (`x1_min..x1_max`, `r_min..r_max` of [`DzctlOptions`]); `fault_value` is the value.
+#define DZCTL_FAULT_OUT_OF_RANGE 8
+
+// Fault code: the measurement changed faster than `x1_max_rate`; `fault_value` is the value.
+#define DZCTL_FAULT_RATE 9
+
+// Fault code: the time since the last sample exceeded `max_dt`; `fault_value` is that time.
+#define DZCTL_FAULT_SAMPLE_TIME_TOO_LONG 10
+
+// Fault code: a fault this version of the header does not name yet.
+#define DZCTL_FAULT_OTHER 255
+
 // Flag in [`DzctlSignals::flags`]: `−f_1a` fell below `f1a_floor` and the floor was used.
 #define DZCTL_FLAG_F1A_CLAMPED 1
 
@@ -69,6 +82,9 @@
 // Size of the first version of [`DzctlOptions`]; the library accepts any size from this one up
 // to its own `sizeof`.
 #define DZCTL_OPTIONS_V1_SIZE 32
+
+// Size of the second version of [`DzctlOptions`] (the plausibility guards appended).
+#define DZCTL_OPTIONS_V2_SIZE 104
 
 // Size of the first version of [`DzctlSignals`].
 #define DZCTL_SIGNALS_V1_SIZE 184
@@ -107,6 +123,24 @@ typedef struct DzctlOptions {
   double fault_fallback_u;
   // Longest integration sub-step; NaN means `10·τ_T1` (default NaN).
   double max_substep;
+  // Plausible range of the measurement; NaN in either end means no range guard (default).
+  double x1_min;
+  // Upper end of the measurement's plausible range.
+  double x1_max;
+  // Largest plausible |Δx1|/Δt; NaN means no rate guard (default).
+  double x1_max_rate;
+  // Consecutive rate-rejected samples that agree before they are accepted as the new level
+  // (≥ 2, default 5).
+  uint32_t x1_reanchor_samples;
+  // Plausible range of the command; NaN in either end means no range guard (default).
+  double r_min;
+  // Upper end of the command's plausible range.
+  double r_max;
+  // Longest time between samples that is integrated; NaN means no limit (default).
+  double max_dt;
+  // Projection bound of θ̂ (a departure from the paper, see `dzctl_core::Options`); NaN in
+  // either means no projection (default).
+  double theta_max[2];
 } DzctlOptions;
 
 // Every signal of one sample. Set `struct_size` (with [`dzctl_signals_init`]) before passing it

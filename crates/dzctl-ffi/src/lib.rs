@@ -84,6 +84,15 @@ pub const DZCTL_FAULT_STATE: u32 = 5;
 pub const DZCTL_FAULT_CONTROL: u32 = 6;
 /// Fault code: the handle panicked earlier (a defect) and outputs its fallback until reset.
 pub const DZCTL_FAULT_POISONED: u32 = 7;
+/// Fault code: the measurement or the command lay outside its plausible range
+/// (`x1_min..x1_max`, `r_min..r_max` of [`DzctlOptions`]); `fault_value` is the value.
+pub const DZCTL_FAULT_OUT_OF_RANGE: u32 = 8;
+/// Fault code: the measurement changed faster than `x1_max_rate`; `fault_value` is the value.
+pub const DZCTL_FAULT_RATE: u32 = 9;
+/// Fault code: the time since the last sample exceeded `max_dt`; `fault_value` is that time.
+pub const DZCTL_FAULT_SAMPLE_TIME_TOO_LONG: u32 = 10;
+/// Fault code: a fault this version of the header does not name yet.
+pub const DZCTL_FAULT_OTHER: u32 = 255;
 
 /// Flag in [`DzctlSignals::flags`]: `−f_1a` fell below `f1a_floor` and the floor was used.
 pub const DZCTL_FLAG_F1A_CLAMPED: u32 = 1;
@@ -168,11 +177,31 @@ pub struct DzctlOptions {
     pub fault_fallback_u: f64,
     /// Longest integration sub-step; NaN means `10·τ_T1` (default NaN).
     pub max_substep: f64,
+    /// Plausible range of the measurement; NaN in either end means no range guard (default).
+    pub x1_min: f64,
+    /// Upper end of the measurement's plausible range.
+    pub x1_max: f64,
+    /// Largest plausible |Δx1|/Δt; NaN means no rate guard (default).
+    pub x1_max_rate: f64,
+    /// Consecutive rate-rejected samples that agree before they are accepted as the new level
+    /// (≥ 2, default 5).
+    pub x1_reanchor_samples: u32,
+    /// Plausible range of the command; NaN in either end means no range guard (default).
+    pub r_min: f64,
+    /// Upper end of the command's plausible range.
+    pub r_max: f64,
+    /// Longest time between samples that is integrated; NaN means no limit (default).
+    pub max_dt: f64,
+    /// Projection bound of θ̂ (a departure from the paper, see `dzctl_core::Options`); NaN in
+    /// either means no projection (default).
+    pub theta_max: [f64; 2],
 }
 
 /// Size of the first version of [`DzctlOptions`]; the library accepts any size from this one up
 /// to its own `sizeof`.
 pub const DZCTL_OPTIONS_V1_SIZE: u32 = 32;
+/// Size of the second version of [`DzctlOptions`] (the plausibility guards appended).
+pub const DZCTL_OPTIONS_V2_SIZE: u32 = 104;
 /// Size of the first version of [`DzctlSignals`].
 pub const DZCTL_SIGNALS_V1_SIZE: u32 = 184;
 
@@ -420,7 +449,25 @@ fn default_options() -> DzctlOptions {
         max_substeps: d.max_substeps,
         fault_fallback_u: d.fault_fallback_u.unwrap_or(f64::NAN),
         max_substep: d.max_substep.unwrap_or(f64::NAN),
+        x1_min: d.x1_range.map_or(f64::NAN, |r| r.0),
+        x1_max: d.x1_range.map_or(f64::NAN, |r| r.1),
+        x1_max_rate: d.x1_max_rate.unwrap_or(f64::NAN),
+        x1_reanchor_samples: d.x1_reanchor_samples,
+        r_min: d.r_range.map_or(f64::NAN, |r| r.0),
+        r_max: d.r_range.map_or(f64::NAN, |r| r.1),
+        max_dt: d.max_dt.unwrap_or(f64::NAN),
+        theta_max: d.theta_max.unwrap_or([f64::NAN; 2]),
     }
+}
+
+/// A pair of C doubles as an optional range: NaN in either end is "none".
+fn range(lo: f64, hi: f64) -> Option<(f64, f64)> {
+    (!lo.is_nan() && !hi.is_nan()).then_some((lo, hi))
+}
+
+/// A C double as an optional value: NaN is "none".
+fn opt(v: f64) -> Option<f64> {
+    (!v.is_nan()).then_some(v)
 }
 
 /// Reads the caller's options (null: defaults), the prefix it knows, the rest defaulted.
@@ -498,6 +545,12 @@ unsafe fn read_options(
             Some(o.max_substep)
         },
         max_substeps: o.max_substeps,
+        x1_range: range(o.x1_min, o.x1_max),
+        x1_max_rate: opt(o.x1_max_rate),
+        x1_reanchor_samples: o.x1_reanchor_samples,
+        r_range: range(o.r_min, o.r_max),
+        max_dt: opt(o.max_dt),
+        theta_max: (!o.theta_max[0].is_nan() && !o.theta_max[1].is_nan()).then_some(o.theta_max),
         ..Options::default()
     })
 }
@@ -585,6 +638,10 @@ fn signals_from(sig: &Signals, out: &dzctl_core::Output) -> DzctlSignals {
         Some(Fault::SampleTime(v)) => (DZCTL_FAULT_SAMPLE_TIME, v),
         Some(Fault::State) => (DZCTL_FAULT_STATE, f64::NAN),
         Some(Fault::Control(v)) => (DZCTL_FAULT_CONTROL, v),
+        Some(Fault::OutOfRange { value, .. }) => (DZCTL_FAULT_OUT_OF_RANGE, value),
+        Some(Fault::Rate { value, .. }) => (DZCTL_FAULT_RATE, value),
+        Some(Fault::SampleTimeTooLong { dt, .. }) => (DZCTL_FAULT_SAMPLE_TIME_TOO_LONG, dt),
+        Some(_) => (DZCTL_FAULT_OTHER, f64::NAN),
     };
     let mut flags = 0;
     if sig.f1a_clamped {
@@ -1120,8 +1177,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn struct_sizes_match_the_published_v1_sizes() {
-        assert_eq!(size_of::<DzctlOptions>() as u32, DZCTL_OPTIONS_V1_SIZE);
+    fn struct_sizes_match_the_published_sizes() {
+        assert_eq!(size_of::<DzctlOptions>() as u32, DZCTL_OPTIONS_V2_SIZE);
+        assert_eq!(
+            core::mem::offset_of!(DzctlOptions, x1_min) as u32,
+            DZCTL_OPTIONS_V1_SIZE,
+            "version 2 only appends to version 1"
+        );
         assert_eq!(size_of::<DzctlSignals>() as u32, DZCTL_SIGNALS_V1_SIZE);
     }
 }

@@ -256,6 +256,14 @@ fn options_are_read_by_struct_size_and_checked() {
         max_substeps: 0,
         fault_fallback_u: 0.0,
         max_substep: 0.0,
+        x1_min: 0.0,
+        x1_max: 0.0,
+        x1_max_rate: 0.0,
+        x1_reanchor_samples: 0,
+        r_min: 0.0,
+        r_max: 0.0,
+        max_dt: 0.0,
+        theta_max: [0.0; 2],
     };
     // SAFETY: valid for writes.
     unsafe { dzctl_options_default(&mut o) };
@@ -294,6 +302,67 @@ fn options_are_read_by_struct_size_and_checked() {
     let mut bad = o;
     bad.manual_filters = 2;
     assert_eq!(field(&try_new(&bad).1), "manual_filters");
+
+    // a caller built against the first version (no guard fields) gets the guards off
+    let mut v1 = o;
+    v1.struct_size = DZCTL_OPTIONS_V1_SIZE;
+    v1.x1_min = 0.0;
+    v1.x1_max = 1.0;
+    assert_eq!(try_new(&v1).0, DzctlStatus::DzctlOk);
+
+    let mut bad = o;
+    bad.x1_reanchor_samples = 1;
+    assert_eq!(try_new(&bad).0, DzctlStatus::DzctlInvalidArgument);
+}
+
+/// The plausibility guards of the core are reachable from C: a measurement outside
+/// `x1_min..x1_max` is flagged with its code and value and the input is held.
+#[test]
+fn range_guard_flags_an_outlier() {
+    let mut o = DzctlOptions {
+        struct_size: 0,
+        manual_filters: 0,
+        fault_hold_samples: 0,
+        max_substeps: 0,
+        fault_fallback_u: 0.0,
+        max_substep: 0.0,
+        x1_min: 0.0,
+        x1_max: 0.0,
+        x1_max_rate: 0.0,
+        x1_reanchor_samples: 0,
+        r_min: 0.0,
+        r_max: 0.0,
+        max_dt: 0.0,
+        theta_max: [0.0; 2],
+    };
+    // SAFETY: valid for writes.
+    unsafe { dzctl_options_default(&mut o) };
+    assert!(
+        o.x1_min.is_nan() && o.max_dt.is_nan(),
+        "guards default to off"
+    );
+    o.x1_min = -0.1;
+    o.x1_max = 1.0;
+    let mut h = ptr::null_mut();
+    let mut e = empty_error();
+    // SAFETY: valid pointers.
+    let s = unsafe { dzctl_paper_new(&params(), &INIT, &o, DZCTL_MODE_AUTO, 0.0, &mut h, &mut e) };
+    assert_eq!(s, DzctlStatus::DzctlOk);
+    let known = DzctlKnownTerms {
+        f_1a: -1.5,
+        f_1b: 0.0,
+        f_2c: 0.0,
+    };
+    let mut sig = signals();
+    // SAFETY: live handle, valid signals.
+    let u0 = unsafe { dzctl_step(h, 0.0, 0.01, known, 0.0, &mut sig) };
+    // SAFETY: as above.
+    let u1 = unsafe { dzctl_step(h, 1e10, 0.01, known, 0.01, &mut sig) };
+    assert_eq!(sig.fault, DZCTL_FAULT_OUT_OF_RANGE);
+    assert_eq!(sig.fault_value, 1e10);
+    assert_eq!(u1, u0, "input held");
+    // SAFETY: live handle.
+    unsafe { dzctl_free(h) };
 }
 
 #[test]
@@ -305,6 +374,14 @@ fn fault_fallback_is_applied_after_the_hold() {
         max_substeps: 0,
         fault_fallback_u: 0.0,
         max_substep: 0.0,
+        x1_min: 0.0,
+        x1_max: 0.0,
+        x1_max_rate: 0.0,
+        x1_reanchor_samples: 0,
+        r_min: 0.0,
+        r_max: 0.0,
+        max_dt: 0.0,
+        theta_max: [0.0; 2],
     };
     // SAFETY: valid for writes.
     unsafe { dzctl_options_default(&mut o) };

@@ -270,6 +270,10 @@ fn set_outputs(d: &mut Data, out: &dzctl_core::Output) {
         Some(Fault::SampleTime(_)) => 4,
         Some(Fault::State) => 5,
         Some(Fault::Control(_)) => 6,
+        Some(Fault::OutOfRange { .. }) => 8,
+        Some(Fault::Rate { .. }) => 9,
+        Some(Fault::SampleTimeTooLong { .. }) => 10,
+        Some(_) => 255,
     };
     d.int[vr::CONSECUTIVE_FAULTS as usize] =
         i32::try_from(out.consecutive_faults).unwrap_or(i32::MAX);

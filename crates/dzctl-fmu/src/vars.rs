@@ -554,7 +554,7 @@ pub const VARS: &[Var] = &[
         Output,
         None,
         None,
-        "fault code of the sample (0 none, 1 x1, 2 r, 3 known term, 4 dt, 5 state, 6 u_nc)"
+        "fault code of the sample (0 none, 1 x1, 2 r, 3 known term, 4 dt, 5 state, 6 u_nc, 8 out of range, 9 rate, 10 dt too long, 255 other)"
     ),
     v!(
         vr::CONSECUTIVE_FAULTS,
