@@ -69,13 +69,13 @@ impl Command {
         }
     }
 
-    /// Times where r or its slope jumps.
+    /// Times where r or its slope jumps (a square-wave acid trajectory's in `[0, horizon]`).
     #[must_use]
-    pub fn breakpoints(&self) -> Vec<f64> {
+    pub fn breakpoints(&self, horizon: f64) -> Vec<f64> {
         match self {
             Command::Steps { steps, .. } => steps.iter().map(|s| s[0]).collect(),
             Command::Table { t, .. } => t.clone(),
-            Command::Ph { a_tot, .. } => a_tot.breakpoints(),
+            Command::Ph { a_tot, .. } => a_tot.breakpoints(horizon),
         }
     }
 

@@ -2,7 +2,8 @@
 //!
 //! | module | what |
 //! |---|---|
-//! | [`plant`] | plants of Model (1): the batch reactor (eqs. 98–101), a mass–spring–damper |
+//! | [`plant`] | plants of Model (1): the batch reactor (eqs. 98–101), a mass–spring–damper, plants written as expressions |
+//! | [`expr`] | the expression language of scenario files |
 //! | [`signal`], [`command`], [`ph`] | time signals, the command r(t), Appendix A's pH model |
 //! | [`scenario`] | TOML scenario files and their validation |
 //! | [`integrate`] | ODE integration of one smooth segment (diffsol) |
@@ -15,6 +16,7 @@
 
 pub mod claims;
 pub mod command;
+pub mod expr;
 pub mod figures;
 pub mod integrate;
 pub mod metrics;

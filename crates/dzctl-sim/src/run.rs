@@ -11,12 +11,9 @@ use rand_distr::{Distribution, Normal};
 
 use crate::command::PreparedCommand;
 use crate::integrate::{integrate_segment, IntegrateError, OdeSystem, SegmentStats, SolverOptions};
-use crate::plant::{rk4_held, true_deltas, Plant};
+use crate::plant::{rk4_held, true_deltas, Plant, MAX_EXTRAS, MAX_PLANT_STATES};
 use crate::record::{Row, Sink};
 use crate::scenario::{Scenario, StartPolicy};
-
-/// Most extra columns a plant may have.
-const MAX_EXTRAS: usize = 4;
 
 /// What a run reports besides its rows.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -97,7 +94,7 @@ impl LoopOde<'_> {
         let inputs = Inputs {
             x1,
             r,
-            known: self.plant.known(t, x1),
+            known: self.plant.known(t, &y[..self.n]),
         };
         let (d, sig) = ls.evaluate(self.p, &inputs, self.drive);
         (d, sig, r)
@@ -120,8 +117,8 @@ impl OdeSystem for LoopOde<'_> {
 /// Sorted, de-duplicated breakpoints strictly inside `(0, horizon)`, with `0` and `horizon`.
 fn segment_bounds(sc: &Scenario) -> Vec<f64> {
     let horizon = sc.file.simulation.horizon;
-    let mut b: Vec<f64> = sc.file.command.breakpoints();
-    b.extend(sc.plant.as_plant().breakpoints());
+    let mut b: Vec<f64> = sc.file.command.breakpoints(horizon);
+    b.extend(sc.plant.as_plant().breakpoints(horizon));
     b.push(sc.t_close());
     b.retain(|&t| t > 0.0 && t < horizon);
     b.push(0.0);
@@ -195,7 +192,7 @@ fn emit(
         r,
         delta1,
         delta2,
-        neg_f1a: -plant.known(t, x[0]).f_1a,
+        neg_f1a: -plant.known(t, x).f_1a,
         extras: &extras[..ne],
         closed,
     });
@@ -261,7 +258,7 @@ fn run_continuous_chunked(
                     .try_into()
                     .expect("state has N_STATES controller entries");
                 let mut ls = LoopState::from_array(ctrl);
-                ls.start_bumpless(p, y[0], &plant.known(a, y[0]));
+                ls.start_bumpless(p, y[0], &plant.known(a, &y[..n]));
                 y[n..].copy_from_slice(&ls.to_array());
             }
         }
@@ -377,7 +374,11 @@ pub fn run_sampled(sc: &Scenario, ts: f64, sink: &mut dyn Sink) -> Result<RunSum
             x[0]
         };
         let r = cmd.eval(t);
-        let known = plant.known(t, meas);
+        // the known terms see the measurement in place of x1 (and the true measured states)
+        let mut xm = [0.0; MAX_PLANT_STATES];
+        xm[..n].copy_from_slice(&x[..n]);
+        xm[0] = meas;
+        let known = plant.known(t, &xm[..n]);
         let out = ctrl.step(meas, r, known, if k == 0 { 0.0 } else { ts });
         if out.fault.is_some() {
             summary.faults += 1;

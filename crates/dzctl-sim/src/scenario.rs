@@ -9,7 +9,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::command::Command;
 use crate::integrate::{Method, Tolerances};
-use crate::plant::reactor::VolumeModel;
+use crate::plant::expression::{ExpressionPlant, ExpressionSpec};
+use crate::plant::reactor::{KnownVolume, VolumeModel};
 use crate::plant::{BatchReactor, MassSpringDamper, Plant};
 use crate::signal::Signal;
 
@@ -64,8 +65,9 @@ pub enum PlantSpec {
         volume: VolumeModel,
         /// C_im, the known C_bi (defaults to `c_bi_mean`).
         c_im: Option<f64>,
-        /// v_m, the known volume (defaults to `v0`).
-        v_m: Option<f64>,
+        /// v_m, the known volume: a number, or `"plant"` for the plant's volume v(t)
+        /// (defaults to `v0`).
+        v_m: Option<KnownVolume>,
         /// C_b(t0) = x1(t0) (mol/L).
         c_b0: f64,
         /// Q_bf(t0) = x2(t0) (L/min).
@@ -93,6 +95,8 @@ pub enum PlantSpec {
         /// Initial velocity (m/s).
         x2_0: f64,
     },
+    /// A plant written as expressions in the file (`docs/scenarios.md`).
+    Expression(ExpressionSpec),
 }
 
 fn default_volume() -> VolumeModel {
@@ -359,6 +363,8 @@ pub enum PlantModel {
     Reactor(BatchReactor),
     /// Mass–spring–damper.
     MassSpringDamper(MassSpringDamper),
+    /// A plant written as expressions.
+    Expression(Box<ExpressionPlant>),
 }
 
 impl PlantModel {
@@ -368,6 +374,7 @@ impl PlantModel {
         match self {
             PlantModel::Reactor(r) => r,
             PlantModel::MassSpringDamper(m) => m,
+            PlantModel::Expression(e) => e.as_ref(),
         }
     }
 }
@@ -490,6 +497,19 @@ impl Scenario {
                     "output_dt = {} gives {:.0} rows over the horizon; at most 5e7",
                     s.output_dt,
                     s.horizon / s.output_dt
+                ),
+            ));
+        }
+        let switches = plant.as_plant().breakpoints(s.horizon).len()
+            + file.command.breakpoints(s.horizon).len();
+        if switches > crate::signal::MAX_SWITCHES {
+            return Err(serr(
+                "plant",
+                format!(
+                    "more than {} discontinuities over the horizon {} (a square wave's period \
+                     is too short for it)",
+                    crate::signal::MAX_SWITCHES,
+                    s.horizon
                 ),
             ));
         }
@@ -640,8 +660,10 @@ fn build_plant(spec: &PlantSpec) -> Result<PlantModel, ScenarioError> {
             pos("plant.v0", *v0)?;
             let c_im = c_im.unwrap_or(*c_bi_mean);
             pos("plant.c_im", c_im)?;
-            let v_m = v_m.unwrap_or(*v0);
-            pos("plant.v_m", v_m)?;
+            let v_m = v_m.unwrap_or(KnownVolume::Value(*v0));
+            if let KnownVolume::Value(v) = v_m {
+                pos("plant.v_m", v)?;
+            }
             nonneg("plant.c_b0", *c_b0)?;
             finite("plant.q_bf0", *q_bf0)?;
             signal("plant.delta_1a", delta_1a)?;
@@ -684,5 +706,8 @@ fn build_plant(spec: &PlantSpec) -> Result<PlantModel, ScenarioError> {
                 x2_0: *x2_0,
             }))
         }
+        PlantSpec::Expression(spec) => ExpressionPlant::build(spec)
+            .map(|p| PlantModel::Expression(Box::new(p)))
+            .map_err(|e| serr(e.field, e.message)),
     }
 }

@@ -37,6 +37,31 @@ pub enum Signal {
         /// Value from `t_end` on.
         to: f64,
     },
+    /// A step: `from` before `time`, `to` from `time` on.
+    Step {
+        /// Switching time.
+        time: f64,
+        /// Value before `time`.
+        #[serde(default)]
+        from: f64,
+        /// Value from `time` on.
+        to: f64,
+    },
+    /// `offset + amplitude·square(t − delay, period)`: `offset + amplitude` on the first half
+    /// of each period from `t = delay`, `offset − amplitude` on the second (periodic also
+    /// before `delay`).
+    Square {
+        /// Mean value.
+        #[serde(default)]
+        offset: f64,
+        /// Amplitude.
+        amplitude: f64,
+        /// Period.
+        period: f64,
+        /// Start of the first period.
+        #[serde(default)]
+        delay: f64,
+    },
     /// Piecewise-linear interpolation of a table; constant beyond its ends.
     Table {
         /// Strictly increasing times (min).
@@ -83,16 +108,33 @@ impl Signal {
                     from + (to - from) * 0.5 * (1.0 - (std::f64::consts::PI * s).cos())
                 }
             }
+            Signal::Step { time, from, to } => {
+                if t >= *time {
+                    *to
+                } else {
+                    *from
+                }
+            }
+            Signal::Square {
+                offset,
+                amplitude,
+                period,
+                delay,
+            } => offset + amplitude * square_wave(t - delay, *period),
             Signal::Table { t: ts, value } => interpolate(ts, value, t),
         }
     }
 
-    /// Times where the signal or its derivative jumps (integration stops there).
+    /// Times where the signal or its derivative jumps (integration stops there). Those of a
+    /// square wave are listed in `[0, horizon]` only (it switches infinitely often); the
+    /// others are listed whatever their time.
     #[must_use]
-    pub fn breakpoints(&self) -> Vec<f64> {
+    pub fn breakpoints(&self, horizon: f64) -> Vec<f64> {
         match self {
             Signal::SmoothRamp { t_start, t_end, .. } => vec![*t_start, *t_end],
             Signal::Table { t, .. } => t.clone(),
+            Signal::Step { time, .. } => vec![*time],
+            Signal::Square { period, delay, .. } => square_switches(*delay, *period, horizon),
             _ => Vec::new(),
         }
     }
@@ -150,9 +192,73 @@ impl Signal {
                 }
                 Ok(())
             }
+            Signal::Step { time, from, to } => {
+                fin("time", *time)?;
+                fin("from", *from)?;
+                fin("to", *to)
+            }
+            Signal::Square {
+                offset,
+                amplitude,
+                period,
+                delay,
+            } => {
+                fin("offset", *offset)?;
+                fin("amplitude", *amplitude)?;
+                fin("period", *period)?;
+                fin("delay", *delay)?;
+                if *period <= 0.0 {
+                    return err("period", format!("period = {period} must be > 0"));
+                }
+                Ok(())
+            }
             Signal::Table { t, value } => validate_table(t, value, "t", "value"),
         }
     }
+}
+
+/// The unit square wave of period `period > 0`: `+1` for `s ∈ [0, period/2)` and `−1` for
+/// `s ∈ [period/2, period)`, where `s = t − period·⌊t/period⌋`; periodic for every `t`.
+#[must_use]
+pub fn square_wave(t: f64, period: f64) -> f64 {
+    let s = t / period;
+    if s - s.floor() < 0.5 {
+        1.0
+    } else {
+        -1.0
+    }
+}
+
+/// Most discontinuities a scenario may declare over its horizon (a square wave with a period
+/// far below the horizon is rejected at validation rather than integrated piece by piece).
+pub const MAX_SWITCHES: usize = 1_000_000;
+
+/// The switching times `delay + k·period/2` (k integer) of a square wave that lie in
+/// `[0, horizon]`, in increasing order (none when the period is not a finite positive number).
+/// The list stops after [`MAX_SWITCHES`]` + 1` entries, so that a scenario with too many
+/// switches can be told so without building a huge list.
+#[must_use]
+pub fn square_switches(delay: f64, period: f64, horizon: f64) -> Vec<f64> {
+    let mut out = Vec::new();
+    if !(period > 0.0 && period.is_finite() && delay.is_finite() && horizon.is_finite()) {
+        return out;
+    }
+    let half = 0.5 * period;
+    let mut k = ((0.0 - delay) / half).ceil();
+    loop {
+        let t = delay + k * half;
+        if t > horizon {
+            break;
+        }
+        if t >= 0.0 {
+            out.push(t);
+            if out.len() > MAX_SWITCHES {
+                break;
+            }
+        }
+        k += 1.0;
+    }
+    out
 }
 
 /// Checks a (time, value) table: non-empty, equal lengths, finite, strictly increasing times.

@@ -189,7 +189,7 @@ fn run_with(sc: &Scenario, ts: f64, opts: Options, sink: &mut dyn Sink) -> (f64,
             ctrl.set_mode(Mode::Auto).unwrap();
         }
         let r = sc.file.command.eval(t);
-        let known = plant.known(t, x[0]);
+        let known = plant.known(t, &x[..n]);
         let clock = Instant::now();
         let out = ctrl.step(x[0], r, known, if k == 0 { 0.0 } else { ts });
         busy += clock.elapsed().as_secs_f64();
@@ -205,7 +205,7 @@ fn run_with(sc: &Scenario, ts: f64, opts: Options, sink: &mut dyn Sink) -> (f64,
             r,
             delta1: d1,
             delta2: d2,
-            neg_f1a: -plant.known(t, x[0]).f_1a,
+            neg_f1a: -plant.known(t, &x[..n]).f_1a,
             extras: &[],
             closed: !matches!(out.mode, Mode::Manual { .. }),
         });

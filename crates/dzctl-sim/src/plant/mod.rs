@@ -3,14 +3,21 @@
 
 use dzctl_core::KnownTerms;
 
+pub mod expression;
 pub mod msd;
 pub mod reactor;
 
+pub use expression::ExpressionPlant;
 pub use msd::MassSpringDamper;
 pub use reactor::BatchReactor;
 
-/// Largest plant state dimension supported by the simulator.
-pub const MAX_PLANT_STATES: usize = 4;
+/// Largest plant state dimension supported by the simulator; a plant with more states is
+/// rejected when the scenario is validated.
+pub const MAX_PLANT_STATES: usize = 16;
+
+/// Most extra recorded columns a plant may have; a plant with more is rejected when the
+/// scenario is validated.
+pub const MAX_EXTRAS: usize = 16;
 
 /// A plant: true dynamics `dx/dt = f(t, x, u)` and the model terms known to the controller.
 ///
@@ -23,16 +30,23 @@ pub trait Plant: Sync {
     fn initial_state(&self) -> [f64; MAX_PLANT_STATES];
     /// True dynamics for the applied input `u`.
     fn derivative(&self, t: f64, x: &[f64], u: f64, dx: &mut [f64]);
-    /// The known terms `f_1a`, `f_1b`, `f_2c` at time `t` for measured output `x1`.
-    fn known(&self, t: f64, x1: f64) -> KnownTerms;
-    /// Names of the extra recorded columns (e.g. `v`).
+    /// The known terms `f_1a`, `f_1b`, `f_2c` (eqs. 4, 7) at time `t`.
+    ///
+    /// `x` is the plant state (length [`Plant::dim`]) with `x[0]` replaced by the measurement of
+    /// `x1`. A plant may read only `x[0]` and the further states it declares measured (such as
+    /// the reactor's integrated volume with `v_m = "plant"`); never `x[1]`, the unknown state
+    /// of Model (1). The expression plant enforces this when its expressions are compiled.
+    fn known(&self, t: f64, x: &[f64]) -> KnownTerms;
+    /// Names of the extra recorded columns (e.g. `v`), at most [`MAX_EXTRAS`].
     fn extra_names(&self) -> &'static [&'static str] {
         &[]
     }
     /// Values of the extra columns, same order as [`Plant::extra_names`].
     fn extra_values(&self, _t: f64, _x: &[f64], _out: &mut [f64]) {}
-    /// Times where the plant's forcing is discontinuous (integration stops there).
-    fn breakpoints(&self) -> Vec<f64> {
+    /// Times in `[0, horizon]` where the plant's forcing or its slope is discontinuous
+    /// (integration stops there). The horizon bounds the list: a square wave switches
+    /// infinitely often.
+    fn breakpoints(&self, _horizon: f64) -> Vec<f64> {
         Vec::new()
     }
     /// True when x1 can never decrease for any input in `[u_min, ∞)` (the batch reactor only
@@ -72,7 +86,7 @@ pub fn true_deltas<P: Plant + ?Sized>(
     let mut dx = [0.0; MAX_PLANT_STATES];
     let n = plant.dim();
     plant.derivative(t, x, u, &mut dx[..n]);
-    let k = plant.known(t, x[0]);
+    let k = plant.known(t, x);
     let delta1 = dx[0] - (-k.f_1a * x[1] + k.f_1b);
     let delta2 = b_m * u + k.f_2c - a_2 * x[1] - dx[1];
     (delta1, delta2)

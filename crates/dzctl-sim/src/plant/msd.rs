@@ -31,7 +31,9 @@ impl Plant for MassSpringDamper {
     }
 
     fn initial_state(&self) -> [f64; MAX_PLANT_STATES] {
-        [self.x1_0, self.x2_0, 0.0, 0.0]
+        let mut x = [0.0; MAX_PLANT_STATES];
+        x[..2].copy_from_slice(&[self.x1_0, self.x2_0]);
+        x
     }
 
     fn derivative(&self, t: f64, x: &[f64], u: f64, dx: &mut [f64]) {
@@ -40,7 +42,7 @@ impl Plant for MassSpringDamper {
             / self.mass;
     }
 
-    fn known(&self, _t: f64, _x1: f64) -> KnownTerms {
+    fn known(&self, _t: f64, _x: &[f64]) -> KnownTerms {
         KnownTerms {
             f_1a: -1.0,
             f_1b: 0.0,
@@ -48,8 +50,8 @@ impl Plant for MassSpringDamper {
         }
     }
 
-    fn breakpoints(&self) -> Vec<f64> {
-        self.disturbance.breakpoints()
+    fn breakpoints(&self, horizon: f64) -> Vec<f64> {
+        self.disturbance.breakpoints(horizon)
     }
 
     fn units(&self) -> Units {

@@ -15,6 +15,56 @@ pub enum VolumeModel {
     Constant,
 }
 
+/// The volume `v_m` the controller is told (eq. 100).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum KnownVolume {
+    /// A constant (L); the paper's `v_m = v ≈ v(t0)`.
+    Value(f64),
+    /// The plant's own volume v(t) (`v_m = v`, eq. 100): the integrated state with
+    /// `volume = "integrated"`, `v0` with `volume = "constant"`. Written `v_m = "plant"`.
+    Plant,
+}
+
+impl Serialize for KnownVolume {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            KnownVolume::Value(v) => s.serialize_f64(*v),
+            KnownVolume::Plant => s.serialize_str("plant"),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for KnownVolume {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = KnownVolume;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a volume (a number) or \"plant\"")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<KnownVolume, E> {
+                Ok(KnownVolume::Value(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<KnownVolume, E> {
+                Ok(KnownVolume::Value(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<KnownVolume, E> {
+                Ok(KnownVolume::Value(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<KnownVolume, E> {
+                if v == "plant" {
+                    Ok(KnownVolume::Plant)
+                } else {
+                    Err(E::custom(format!(
+                        "v_m = \"{v}\": expected a volume (a number) or \"plant\""
+                    )))
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
 /// Base-concentration dynamics with valve lag:
 ///
 /// ```text
@@ -40,7 +90,7 @@ pub struct BatchReactor {
     /// Known influent concentration C_im used in f_1a (mol/L).
     pub c_im: f64,
     /// Known volume v_m used in f_1a (L); the paper takes `v_m = v ≈ v(t0)`.
-    pub v_m: f64,
+    pub v_m: KnownVolume,
     /// Volume model.
     pub volume: VolumeModel,
     /// Initial C_b (mol/L).
@@ -76,7 +126,9 @@ impl Plant for BatchReactor {
     }
 
     fn initial_state(&self) -> [f64; MAX_PLANT_STATES] {
-        [self.c_b0, self.q_bf0, self.v0, 0.0]
+        let mut x = [0.0; MAX_PLANT_STATES];
+        x[..3].copy_from_slice(&[self.c_b0, self.q_bf0, self.v0]);
+        x
     }
 
     fn derivative(&self, t: f64, x: &[f64], u: f64, dx: &mut [f64]) {
@@ -89,9 +141,15 @@ impl Plant for BatchReactor {
         };
     }
 
-    fn known(&self, _t: f64, x1: f64) -> KnownTerms {
+    /// Eq. (100): `f_1a = −(C_im − x1)/v_m`, with `v_m` a constant or the plant's volume
+    /// (`x[2]` when integrated, `v0` when constant).
+    fn known(&self, _t: f64, x: &[f64]) -> KnownTerms {
+        let v_m = match self.v_m {
+            KnownVolume::Value(v) => v,
+            KnownVolume::Plant => self.volume(x),
+        };
         KnownTerms {
-            f_1a: -(self.c_im - x1) / self.v_m,
+            f_1a: -(self.c_im - x[0]) / v_m,
             f_1b: 0.0,
             f_2c: 0.0,
         }
@@ -106,9 +164,9 @@ impl Plant for BatchReactor {
         out[1] = self.c_bi(t);
     }
 
-    fn breakpoints(&self) -> Vec<f64> {
-        let mut b = self.delta_1a.breakpoints();
-        b.extend(self.delta_2b.breakpoints());
+    fn breakpoints(&self, horizon: f64) -> Vec<f64> {
+        let mut b = self.delta_1a.breakpoints(horizon);
+        b.extend(self.delta_2b.breakpoints(horizon));
         b
     }
 
