@@ -80,11 +80,19 @@ struct LoopOde<'a> {
     cmd: PreparedCommand<'a>,
     drive: Drive,
     n: usize,
+    /// The plant is evaluated at times clamped to `[t_lo, t_hi]` (all times unless it jumps).
+    t_lo: f64,
+    t_hi: f64,
 }
 
 impl LoopOde<'_> {
     /// The derivative, the signals and the command r at (t, y).
     fn signals(&self, t: f64, y: &[f64]) -> (LoopState, Signals, f64) {
+        self.signals_with(t, t, y)
+    }
+
+    /// As [`LoopOde::signals`], with the plant's known terms taken at `tp`.
+    fn signals_with(&self, t: f64, tp: f64, y: &[f64]) -> (LoopState, Signals, f64) {
         let x1 = y[0];
         let ctrl: &[f64; N_STATES] = y[self.n..self.n + N_STATES]
             .try_into()
@@ -94,7 +102,7 @@ impl LoopOde<'_> {
         let inputs = Inputs {
             x1,
             r,
-            known: self.plant.known(t, &y[..self.n]),
+            known: self.plant.known(tp, &y[..self.n]),
         };
         let (d, sig) = ls.evaluate(self.p, &inputs, self.drive);
         (d, sig, r)
@@ -107,9 +115,11 @@ impl OdeSystem for LoopOde<'_> {
     }
 
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
-        let (d, sig, _) = self.signals(t, y);
+        // inside the segment for a plant that jumps at its ends (identity otherwise)
+        let tp = t.clamp(self.t_lo, self.t_hi);
+        let (d, sig, _) = self.signals_with(t, tp, y);
         self.plant
-            .derivative(t, &y[..self.n], sig.u, &mut dy[..self.n]);
+            .derivative(tp, &y[..self.n], sig.u, &mut dy[..self.n]);
         dy[self.n..].copy_from_slice(&d.to_array());
     }
 }
@@ -262,12 +272,15 @@ fn run_continuous_chunked(
                 y[n..].copy_from_slice(&ls.to_array());
             }
         }
+        let (t_lo, t_hi) = plant_window(plant, a, b);
         let ode = LoopOde {
             plant,
             p,
             cmd,
             drive,
             n,
+            t_lo,
+            t_hi,
         };
         let mut rows = 0usize;
         let mut stats = SegmentStats::default();
@@ -307,6 +320,22 @@ fn run_continuous_chunked(
         add_stats(&mut summary.stats, &stats);
     }
     Ok(summary)
+}
+
+/// Where the plant is evaluated in the segment `[a, b]`: everywhere for a plant without
+/// jumps; `1e-12` relative inside the ends for one with jumps ([`Plant::has_jumps`]), so that
+/// the last stage of a step ending at a switch sees the value before it.
+fn plant_window(plant: &dyn Plant, a: f64, b: f64) -> (f64, f64) {
+    if !plant.has_jumps() {
+        return (f64::NEG_INFINITY, f64::INFINITY);
+    }
+    let (lo, hi) = (a + 1e-12 * a.abs().max(1.0), b - 1e-12 * b.abs().max(1.0));
+    if lo < hi {
+        (lo, hi)
+    } else {
+        let m = 0.5 * (a + b);
+        (m, m)
+    }
 }
 
 fn add_stats(acc: &mut SegmentStats, s: &SegmentStats) {

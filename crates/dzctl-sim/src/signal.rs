@@ -139,6 +139,12 @@ impl Signal {
         }
     }
 
+    /// True when the signal jumps (a step or a square wave), not only bends.
+    #[must_use]
+    pub fn jumps(&self) -> bool {
+        matches!(self, Signal::Step { .. } | Signal::Square { .. })
+    }
+
     /// Checks the signal's numbers.
     ///
     /// # Errors

@@ -535,6 +535,10 @@ impl Plant for ExpressionPlant {
         b
     }
 
+    fn has_jumps(&self) -> bool {
+        !self.switches.is_empty()
+    }
+
     fn units(&self) -> Units {
         self.units
     }

@@ -49,6 +49,13 @@ pub trait Plant: Sync {
     fn breakpoints(&self, _horizon: f64) -> Vec<f64> {
         Vec::new()
     }
+    /// True when the forcing jumps at some of its breakpoints (steps, square waves), not only
+    /// bends. The continuous runner then evaluates the plant strictly inside each segment
+    /// (`1e-12` relative from its ends), so that a segment sees one side of every jump: the
+    /// left value up to a switch, the right value after it.
+    fn has_jumps(&self) -> bool {
+        false
+    }
     /// True when x1 can never decrease for any input in `[u_min, ∞)` (the batch reactor only
     /// adds base): a command below the current x1 is then unreachable.
     fn output_nondecreasing(&self, _u_min: f64) -> bool {

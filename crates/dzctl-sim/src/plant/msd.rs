@@ -54,6 +54,10 @@ impl Plant for MassSpringDamper {
         self.disturbance.breakpoints(horizon)
     }
 
+    fn has_jumps(&self) -> bool {
+        self.disturbance.jumps()
+    }
+
     fn units(&self) -> Units {
         Units {
             x1: "position (m)",

@@ -170,6 +170,10 @@ impl Plant for BatchReactor {
         b
     }
 
+    fn has_jumps(&self) -> bool {
+        self.delta_1a.jumps() || self.delta_2b.jumps()
+    }
+
     fn output_nondecreasing(&self, u_min: f64) -> bool {
         // dC_b/dt = (C_bi − C_b) Q_bf/v ≥ 0 while C_bi > C_b and Q_bf ≥ 0; Q_bf stays ≥ 0 when
         // it starts so and u ≥ 0, with no modelling errors.
