@@ -360,7 +360,7 @@ fn square_and_step_switches_bound_segments() {
     let t = tr.column("t").unwrap();
     let w = tr.column("w").unwrap();
     for k in [1.0, 1.25, 2.0, 3.0] {
-        assert!(t.iter().any(|&ti| ti == k), "no row at {k}");
+        assert!(t.contains(&k), "no row at {k}");
     }
     for (&ti, &wi) in t.iter().zip(w) {
         let s = ti % 2.0;
