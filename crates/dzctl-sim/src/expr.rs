@@ -31,7 +31,7 @@
 use std::fmt;
 
 /// Largest evaluation stack an expression may need (its nesting depth).
-pub const MAX_STACK: usize = 48;
+pub const MAX_STACK: usize = 32;
 
 /// A parse or compile error at a character column (1-based) of the expression.
 #[derive(Clone, Debug, PartialEq)]
@@ -675,6 +675,8 @@ enum Op {
 /// A compiled expression: a postfix program over variable slots.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Compiled {
+    /// The value of a constant expression (evaluated without running the program).
+    constant: Option<f64>,
     ops: Vec<Op>,
     depth: usize,
     vars: Vec<usize>,
@@ -794,7 +796,12 @@ impl Compiled {
                 format!("expression nested too deeply ({depth} levels, at most {MAX_STACK})"),
             ));
         }
+        let constant = match ops.as_slice() {
+            [Op::Num(v)] => Some(*v),
+            _ => None,
+        };
         Ok(Self {
+            constant,
             ops,
             depth,
             vars,
@@ -808,7 +815,11 @@ impl Compiled {
     /// When `vars` is shorter than a slot the expression uses (the caller lays out the slots
     /// its resolver gave).
     #[must_use]
+    #[inline]
     pub fn eval(&self, vars: &[f64]) -> f64 {
+        if let Some(v) = self.constant {
+            return v;
+        }
         let mut st = [0.0f64; MAX_STACK];
         let mut sp = 0usize;
         for op in &self.ops {
@@ -835,6 +846,12 @@ impl Compiled {
             }
         }
         st[0]
+    }
+
+    /// The value when the expression is a constant (after folding parameters).
+    #[must_use]
+    pub fn constant(&self) -> Option<f64> {
+        self.constant
     }
 
     /// The variable slots the expression reads (after constant folding).
