@@ -235,6 +235,7 @@ enum Bin {
 }
 
 impl Bin {
+    #[inline]
     fn apply(self, a: f64, b: f64) -> f64 {
         match self {
             Bin::Add => a + b,
@@ -666,6 +667,10 @@ enum Op {
     Var(u32),
     Neg,
     Bin(Bin),
+    /// `top op vars[i]`: a binary operation whose right operand is a variable.
+    BinVar(Bin, u32),
+    /// `top op v`: a binary operation whose right operand is a number.
+    BinNum(Bin, f64),
     /// `x^k` with a small integer k.
     PowI(i32),
     F1(Func),
@@ -724,8 +729,14 @@ fn emit(n: &Node, ops: &mut Vec<Op>, depth: usize, max: &mut usize) {
         }
         Node::Bin(op, l, r) => {
             emit(l, ops, depth, max);
-            emit(r, ops, depth + 1, max);
-            ops.push(Op::Bin(*op));
+            match **r {
+                Node::Var(i) => ops.push(Op::BinVar(*op, i as u32)),
+                Node::Num(v) => ops.push(Op::BinNum(*op, v)),
+                _ => {
+                    emit(r, ops, depth + 1, max);
+                    ops.push(Op::Bin(*op));
+                }
+            }
         }
         Node::Call(f, args, _) => {
             for (k, a) in args.iter().enumerate() {
@@ -820,7 +831,19 @@ impl Compiled {
         if let Some(v) = self.constant {
             return v;
         }
-        let mut st = [0.0f64; MAX_STACK];
+        // a stack as small as the program needs (zeroing it is part of the cost)
+        match self.depth {
+            0..=4 => self.run::<4>(vars),
+            5..=8 => self.run::<8>(vars),
+            9..=16 => self.run::<16>(vars),
+            _ => self.run::<MAX_STACK>(vars),
+        }
+    }
+
+    /// Runs the program on a stack of `N ≥ depth` entries.
+    #[inline]
+    fn run<const N: usize>(&self, vars: &[f64]) -> f64 {
+        let mut st = [0.0f64; N];
         let mut sp = 0usize;
         for op in &self.ops {
             match *op {
@@ -838,6 +861,8 @@ impl Compiled {
                     sp -= 1;
                     st[sp - 1] = b.apply(st[sp - 1], st[sp]);
                 }
+                Op::BinVar(b, i) => st[sp - 1] = b.apply(st[sp - 1], vars[i as usize]),
+                Op::BinNum(b, v) => st[sp - 1] = b.apply(st[sp - 1], v),
                 Op::F1(f) => st[sp - 1] = f.apply1(st[sp - 1]),
                 Op::F2(f) => {
                     sp -= 1;
