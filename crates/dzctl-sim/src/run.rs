@@ -10,12 +10,9 @@ use rand_distr::{Distribution, Normal};
 
 use crate::command::PreparedCommand;
 use crate::integrate::{integrate_segment, IntegrateError, OdeSystem, SegmentStats, SolverOptions};
-use crate::plant::{rk4_held, true_deltas, Plant};
+use crate::plant::{rk4_held, true_deltas, Plant, MAX_EXTRAS, MAX_PLANT_STATES};
 use crate::record::{Row, Sink};
 use crate::scenario::{Scenario, StartPolicy};
-
-/// Most extra columns a plant may have.
-const MAX_EXTRAS: usize = 4;
 
 /// What a run reports besides its rows.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -85,7 +82,10 @@ struct LoopOde<'a> {
     cmd: PreparedCommand<'a>,
     drive: Drive,
     n: usize,
-    /// `b⁻` of the segment.
+    /// `b⁻` of the segment (`b` in the last one).
+    t_end: f64,
+    /// The plant is evaluated at times clamped to `[t_lo, t_hi]` (all times unless it jumps).
+    t_lo: f64,
     t_hi: f64,
 }
 
@@ -101,7 +101,19 @@ fn just_below(b: f64) -> f64 {
 impl LoopOde<'_> {
     /// The derivative, the signals and the command r at (t, y).
     fn signals(&self, t: f64, y: &[f64]) -> (LoopState, Signals, f64) {
-        let t = t.min(self.t_hi);
+        let (t, tp) = self.times(t);
+        self.signals_with(t, tp, y)
+    }
+
+    /// The time of the inputs (`min(t, b⁻)`) and the time of the plant (that, clamped to the
+    /// plant's window).
+    fn times(&self, t: f64) -> (f64, f64) {
+        let t = t.min(self.t_end);
+        (t, t.clamp(self.t_lo, self.t_hi))
+    }
+
+    /// As [`LoopOde::signals`], with the plant's known terms taken at `tp`.
+    fn signals_with(&self, t: f64, tp: f64, y: &[f64]) -> (LoopState, Signals, f64) {
         let x1 = y[0];
         let ctrl: &[f64; N_STATES] = y[self.n..self.n + N_STATES]
             .try_into()
@@ -111,7 +123,7 @@ impl LoopOde<'_> {
         let inputs = Inputs {
             x1,
             r,
-            known: self.plant.known(t, x1),
+            known: self.plant.known(tp, &y[..self.n]),
         };
         let (d, sig) = ls.evaluate(self.p, &inputs, self.drive);
         (d, sig, r)
@@ -124,9 +136,11 @@ impl OdeSystem for LoopOde<'_> {
     }
 
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
-        let (d, sig, _) = self.signals(t, y);
+        // inside the segment for a plant that jumps at its ends (identity otherwise)
+        let (t, tp) = self.times(t);
+        let (d, sig, _) = self.signals_with(t, tp, y);
         self.plant
-            .derivative(t.min(self.t_hi), &y[..self.n], sig.u, &mut dy[..self.n]);
+            .derivative(tp, &y[..self.n], sig.u, &mut dy[..self.n]);
         dy[self.n..].copy_from_slice(&d.to_array());
     }
 }
@@ -134,8 +148,8 @@ impl OdeSystem for LoopOde<'_> {
 /// Sorted, de-duplicated breakpoints strictly inside `(0, horizon)`, with `0` and `horizon`.
 fn segment_bounds(sc: &Scenario) -> Vec<f64> {
     let horizon = sc.file.simulation.horizon;
-    let mut b: Vec<f64> = sc.file.command.breakpoints();
-    b.extend(sc.plant.as_plant().breakpoints());
+    let mut b: Vec<f64> = sc.file.command.breakpoints(horizon);
+    b.extend(sc.plant.as_plant().breakpoints(horizon));
     b.push(sc.t_close());
     b.retain(|&t| t > 0.0 && t < horizon);
     b.push(0.0);
@@ -251,7 +265,7 @@ fn emit(
         r,
         delta1,
         delta2,
-        neg_f1a: -plant.known(t, x[0]).f_1a,
+        neg_f1a: -plant.known(t, x).f_1a,
         extras: &extras[..ne],
         closed,
         faults,
@@ -336,16 +350,19 @@ fn run_continuous_chunked(
                 .try_into()
                 .expect("state has N_STATES controller entries");
             let mut ls = LoopState::from_array(ctrl);
-            ls.start_bumpless(p, y[0], &plant.known(a, y[0]));
+            ls.start_bumpless(p, y[0], &plant.known(a, &y[..n]));
             y[n..].copy_from_slice(&ls.to_array());
         }
+        let (t_lo, t_hi) = plant_window(plant, a, b);
         let ode = LoopOde {
             plant,
             p,
             cmd,
             drive,
             n,
-            t_hi: if si == last { b } else { just_below(b) },
+            t_end: if si == last { b } else { just_below(b) },
+            t_lo,
+            t_hi,
         };
         // Rows of this segment: grid times in [a, b), and b itself in the last segment; a grid
         // time within `snap` of a segment bound is that bound.
@@ -411,6 +428,22 @@ fn run_continuous_chunked(
         add_stats(&mut summary.stats, &stats);
     }
     Ok(summary)
+}
+
+/// Where the plant is evaluated in the segment `[a, b]`: everywhere for a plant without
+/// jumps; `1e-12` relative inside the ends for one with jumps ([`Plant::has_jumps`]), so that
+/// the last stage of a step ending at a switch sees the value before it.
+fn plant_window(plant: &dyn Plant, a: f64, b: f64) -> (f64, f64) {
+    if !plant.has_jumps() {
+        return (f64::NEG_INFINITY, f64::INFINITY);
+    }
+    let (lo, hi) = (a + 1e-12 * a.abs().max(1.0), b - 1e-12 * b.abs().max(1.0));
+    if lo < hi {
+        (lo, hi)
+    } else {
+        let m = 0.5 * (a + b);
+        (m, m)
+    }
 }
 
 fn add_stats(acc: &mut SegmentStats, s: &SegmentStats) {
@@ -505,7 +538,11 @@ pub fn run_sampled(sc: &Scenario, ts: f64, sink: &mut dyn Sink) -> Result<RunSum
             x[0]
         };
         let r = cmd.eval(t);
-        let known = plant.known(t, meas);
+        // the known terms see the measurement in place of x1 (and the true measured states)
+        let mut xm = [0.0; MAX_PLANT_STATES];
+        xm[..n].copy_from_slice(&x[..n]);
+        xm[0] = meas;
+        let known = plant.known(t, &xm[..n]);
         let out = ctrl.step(meas, r, known, if k == 0 { 0.0 } else { ts });
         if out.fault.is_some() {
             summary.faults += 1;

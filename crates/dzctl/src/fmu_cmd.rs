@@ -38,7 +38,7 @@ pub fn config_from_scenario(sc: &Scenario) -> FmuConfig {
     let plant = sc.plant.as_plant();
     let u = plant.units();
     let x0 = plant.initial_state();
-    let known = plant.known(0.0, x0[0]);
+    let known = plant.known(0.0, &x0);
     let options = Options {
         manual_filters: match sc.file.controller.start {
             StartPolicy::Bumpless => FilterPolicy::Hold,
