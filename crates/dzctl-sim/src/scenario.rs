@@ -431,6 +431,18 @@ impl Scenario {
         Self::from_file(parse_file(text)?)
     }
 
+    /// Parses and validates a scenario given as a TOML value tree (e.g. converted from a Python
+    /// `dict` or a JSON object) with the same structure as a file.
+    ///
+    /// # Errors
+    /// A [`ScenarioError`] whose `field` is the dotted path of the offending key (`observer.eps`,
+    /// `observer.theta_hat0[1]`, `observer.k_0` for an unknown key; the enclosing table for a
+    /// missing one), and the
+    /// validation errors of [`Scenario::from_file`].
+    pub fn from_value(value: toml::Value) -> Result<Self, ScenarioError> {
+        Self::from_file(file_from_value(value)?)
+    }
+
     /// Reads, parses and validates a file; errors carry the file name.
     ///
     /// # Errors
@@ -618,6 +630,31 @@ pub fn parse_file(text: &str) -> Result<ScenarioFile, ScenarioError> {
 
 fn first_line(s: &str) -> &str {
     s.lines().next().unwrap_or("")
+}
+
+/// Deserializes a value tree into `T`, naming the dotted path of the first bad key.
+///
+/// # Errors
+/// The deserializer's message, with the path as the field.
+pub(crate) fn from_value_with_path<T: serde::de::DeserializeOwned>(
+    value: toml::Value,
+) -> Result<T, ScenarioError> {
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        let path = if path == "." { String::new() } else { path };
+        let (field, msg) = tagged::join(&path, e.inner().message());
+        serr(field, first_line(&msg).trim_end().to_string())
+    })
+}
+
+fn file_from_value(value: toml::Value) -> Result<ScenarioFile, ScenarioError> {
+    if !value.is_table() {
+        return Err(serr(
+            "",
+            format!("a scenario is a table of sections, got a {}", value.type_str()),
+        ));
+    }
+    from_value_with_path(value)
 }
 
 fn param_field(e: ParamError) -> ScenarioError {
