@@ -651,7 +651,10 @@ fn file_from_value(value: toml::Value) -> Result<ScenarioFile, ScenarioError> {
     if !value.is_table() {
         return Err(serr(
             "",
-            format!("a scenario is a table of sections, got a {}", value.type_str()),
+            format!(
+                "a scenario is a table of sections, got a {}",
+                value.type_str()
+            ),
         ));
     }
     from_value_with_path(value)

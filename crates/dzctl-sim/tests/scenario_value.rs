@@ -32,7 +32,12 @@ fn integers_are_accepted_for_reals() {
 #[test]
 fn wrong_type_names_the_dotted_field() {
     let mut v = tree();
-    set(&mut v, "observer", "eps", toml::Value::String("small".into()));
+    set(
+        &mut v,
+        "observer",
+        "eps",
+        toml::Value::String("small".into()),
+    );
     let e = Scenario::from_value(v).unwrap_err();
     assert_eq!(e.field, "observer.eps");
     assert!(e.message.contains("invalid type"), "{}", e.message);
@@ -66,7 +71,8 @@ fn invalid_values_are_named_as_for_files() {
     let mut v = tree();
     set(&mut v, "observer", "eps", toml::Value::Float(-1.0));
     let from_tree = Scenario::from_value(v).unwrap_err();
-    let from_text = Scenario::from_toml_str(&CASE2.replace("eps = 0.003", "eps = -1.0")).unwrap_err();
+    let from_text =
+        Scenario::from_toml_str(&CASE2.replace("eps = 0.003", "eps = -1.0")).unwrap_err();
     assert_eq!(from_tree, from_text);
     assert_eq!(from_tree.field, "observer.eps");
 }

@@ -10,6 +10,7 @@
 //! | [`execute`] | runs a sweep (or one shard) on the current rayon pool |
 //! | [`RunRecord`], [`METRICS`] | one run's row of `runs.csv` |
 //! | [`write_outputs`], [`read_output`], [`merge`] | output folders and shard merging |
+//! | [`runs_csv_string`], [`parse_output`], [`merge_outputs`] | the same in memory (shards run elsewhere) |
 //! | [`summarize`], [`Summary`] | the quantile summary (`summary.json`, `summary.md`) |
 //!
 //! Determinism: the draws of run i come from ChaCha8 streams keyed by (seed, field) on stream
@@ -43,7 +44,8 @@ pub use summary::{
     Summary,
 };
 pub use table::{
-    merge, read_output, read_runs_csv, write_outputs, write_runs_csv, Manifest, OUTPUT_FILES,
+    manifest_json_string, merge, merge_outputs, parse_output, read_output, read_runs_csv,
+    runs_csv_string, write_outputs, write_runs_csv, Manifest, OUTPUT_FILES,
 };
 
 /// A rejected sweep file, shard spec or shard folder: where and why, in one line. The same type

@@ -283,6 +283,28 @@ impl Sweep {
     /// A [`SweepError`] naming the field and the value (without the file).
     pub fn from_toml_str(text: &str, dir: &Path, default_name: &str) -> Result<Self, SweepError> {
         let raw: RawSweep = toml::from_str(text).map_err(|e| toml_error(text, &e))?;
+        Self::from_raw(raw, dir, default_name)
+    }
+
+    /// Parses and validates a sweep given as a value tree (e.g. converted from a Python `dict`)
+    /// with the structure of a file; `base` is resolved relative to `dir`, and `default_name`
+    /// is used when it has no `name`.
+    ///
+    /// # Errors
+    /// A [`SweepError`] naming the field (its dotted path for a wrong type or an unknown key,
+    /// like `vary[0].dist`) and the value.
+    pub fn from_value(value: Value, dir: &Path, default_name: &str) -> Result<Self, SweepError> {
+        if !value.is_table() {
+            return Err(err(
+                "",
+                format!("a sweep is a table, got a {}", value.type_str()),
+            ));
+        }
+        let raw: RawSweep = crate::scenario::from_value_with_path(value)?;
+        Self::from_raw(raw, dir, default_name)
+    }
+
+    fn from_raw(raw: RawSweep, dir: &Path, default_name: &str) -> Result<Self, SweepError> {
         if raw.runs < 1 {
             return Err(err(
                 "runs",

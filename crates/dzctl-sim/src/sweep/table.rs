@@ -103,8 +103,31 @@ fn io_err(path: &Path, e: &dyn std::fmt::Display) -> String {
 /// # Errors
 /// I/O errors, as text naming the path.
 pub fn write_runs_csv(path: &Path, m: &Manifest, records: &[RunRecord]) -> Result<(), String> {
-    let mut w = csv::Writer::from_path(path).map_err(|e| io_err(path, &e))?;
-    w.write_record(m.columns()).map_err(|e| io_err(path, &e))?;
+    let w = csv::Writer::from_path(path).map_err(|e| io_err(path, &e))?;
+    write_runs(w, m, records).map_err(|e| io_err(path, &e))
+}
+
+/// `runs.csv` as text, byte for byte what [`write_runs_csv`] writes.
+#[must_use]
+pub fn runs_csv_string(m: &Manifest, records: &[RunRecord]) -> String {
+    let mut buf = Vec::new();
+    // Writing to memory cannot fail, and every cell is valid UTF-8.
+    let _ = write_runs(csv::Writer::from_writer(&mut buf), m, records);
+    String::from_utf8_lossy(&buf).into_owned()
+}
+
+/// `sweep.json` as text, byte for byte what [`write_outputs`] writes.
+#[must_use]
+pub fn manifest_json_string(m: &Manifest) -> String {
+    serde_json::to_string_pretty(m).unwrap_or_default() + "\n"
+}
+
+fn write_runs<W: std::io::Write>(
+    mut w: csv::Writer<W>,
+    m: &Manifest,
+    records: &[RunRecord],
+) -> Result<(), csv::Error> {
+    w.write_record(m.columns())?;
     let mut rec: Vec<String> = Vec::new();
     for r in records {
         rec.clear();
@@ -123,9 +146,10 @@ pub fn write_runs_csv(path: &Path, m: &Manifest, records: &[RunRecord]) -> Resul
                 rec.push(e.replace(['\n', '\r'], " "));
             }
         }
-        w.write_record(&rec).map_err(|e| io_err(path, &e))?;
+        w.write_record(&rec)?;
     }
-    w.flush().map_err(|e| io_err(path, &e))
+    w.flush()?;
+    Ok(())
 }
 
 /// Reads `runs.csv` written for manifest `m`.
@@ -134,7 +158,17 @@ pub fn write_runs_csv(path: &Path, m: &Manifest, records: &[RunRecord]) -> Resul
 /// I/O errors, a header that does not match the manifest, or a malformed cell, naming the
 /// path, line and column.
 pub fn read_runs_csv(path: &Path, m: &Manifest) -> Result<Vec<RunRecord>, String> {
-    let mut r = csv::Reader::from_path(path).map_err(|e| io_err(path, &e))?;
+    let r = csv::Reader::from_path(path).map_err(|e| io_err(path, &e))?;
+    read_runs(r, &path.display().to_string(), m)
+}
+
+fn read_runs<R: std::io::Read>(
+    mut r: csv::Reader<R>,
+    label: &str,
+    m: &Manifest,
+) -> Result<Vec<RunRecord>, String> {
+    let path = label;
+    let io_err = |_: &str, e: &dyn std::fmt::Display| format!("{label}: {e}");
     let header: Vec<String> = r
         .headers()
         .map_err(|e| io_err(path, &e))?
@@ -144,8 +178,7 @@ pub fn read_runs_csv(path: &Path, m: &Manifest) -> Result<Vec<RunRecord>, String
     let cols = m.columns();
     if header != cols {
         return Err(format!(
-            "{}: the header does not match sweep.json (expected {} columns: {})",
-            path.display(),
+            "{path}: the header does not match sweep.json (expected {} columns: {})",
             cols.len(),
             cols.join(",")
         ));
@@ -160,8 +193,7 @@ pub fn read_runs_csv(path: &Path, m: &Manifest) -> Result<Vec<RunRecord>, String
         let cell = |j: usize| rec.get(j).unwrap_or("");
         let bad = |j: usize, what: &str| {
             format!(
-                "{}: line {line}, column {}: `{}` is not {what}",
-                path.display(),
+                "{path}: line {line}, column {}: `{}` is not {what}",
                 cols[j],
                 cell(j)
             )
@@ -235,8 +267,12 @@ pub fn write_outputs(
 }
 
 fn folder_err(dir: &Path, message: impl Into<String>) -> SweepError {
+    label_err(&dir.display().to_string(), message)
+}
+
+fn label_err(label: &str, message: impl Into<String>) -> SweepError {
     SweepError {
-        file: Some(dir.display().to_string()),
+        file: Some(label.to_string()),
         field: String::new(),
         message: message.into(),
     }
@@ -254,18 +290,40 @@ pub fn read_output(dir: &Path) -> Result<(Manifest, Vec<RunRecord>), SweepError>
             format!("cannot read sweep.json ({e}); is this a sweep output folder?"),
         )
     })?;
-    let m: Manifest = serde_json::from_str(&text)
-        .map_err(|e| folder_err(dir, format!("sweep.json is malformed: {e}")))?;
+    let m = parse_manifest(&dir.display().to_string(), &text)?;
+    let recs = read_runs_csv(&dir.join("runs.csv"), &m).map_err(|e| folder_err(dir, e))?;
+    Ok((m, recs))
+}
+
+fn parse_manifest(label: &str, text: &str) -> Result<Manifest, SweepError> {
+    let m: Manifest = serde_json::from_str(text)
+        .map_err(|e| label_err(label, format!("sweep.json is malformed: {e}")))?;
     if m.format != FORMAT {
-        return Err(folder_err(
-            dir,
+        return Err(label_err(
+            label,
             format!(
                 "sweep.json has format {}, this dzctl reads format {FORMAT}",
                 m.format
             ),
         ));
     }
-    let recs = read_runs_csv(&dir.join("runs.csv"), &m).map_err(|e| folder_err(dir, e))?;
+    Ok(m)
+}
+
+/// Reads an output held in memory: the texts of its `sweep.json` and `runs.csv` (as
+/// [`manifest_json_string`] and [`runs_csv_string`] give them), checked as [`read_output`]
+/// checks a folder. `label` names the output in errors (like the folder does).
+///
+/// # Errors
+/// A malformed manifest or `runs.csv`.
+pub fn parse_output(
+    label: &str,
+    manifest_json: &str,
+    runs_csv: &str,
+) -> Result<(Manifest, Vec<RunRecord>), SweepError> {
+    let m = parse_manifest(label, manifest_json)?;
+    let r = csv::Reader::from_reader(runs_csv.as_bytes());
+    let recs = read_runs(r, &format!("{label}/runs.csv"), &m).map_err(|e| label_err(label, e))?;
     Ok((m, recs))
 }
 
@@ -285,24 +343,33 @@ fn list(v: &[usize]) -> String {
 /// # Errors
 /// A [`SweepError`] naming the folder and what differs or is missing.
 pub fn merge(dirs: &[PathBuf]) -> Result<(Manifest, Vec<RunRecord>), SweepError> {
-    let Some(first_dir) = dirs.first() else {
-        return Err(folder_err(
-            Path::new("sweep-merge"),
-            "no shard folders given",
-        ));
-    };
     let mut parts = Vec::new();
     for d in dirs {
-        parts.push((d, read_output(d)?));
+        parts.push((d.display().to_string(), read_output(d)?));
     }
+    merge_outputs(parts)
+}
+
+/// Merges shard outputs held in memory, each with a label that names it in errors (a folder, a
+/// task), with exactly the checks and the result of [`merge`].
+///
+/// # Errors
+/// A [`SweepError`] naming the output and what differs or is missing.
+pub fn merge_outputs(
+    parts: Vec<(String, (Manifest, Vec<RunRecord>))>,
+) -> Result<(Manifest, Vec<RunRecord>), SweepError> {
+    let Some((first_dir, _)) = parts.first() else {
+        return Err(label_err("sweep-merge", "no shard folders given"));
+    };
+    let first_dir = first_dir.clone();
     let m0 = parts[0].1 .0.clone();
     for (d, (m, _)) in &parts[1..] {
         let differs = |what: &str, a: &dyn std::fmt::Debug, b: &dyn std::fmt::Debug| {
-            folder_err(
+            label_err(
                 d,
                 format!(
                     "not a shard of the same sweep as {}: {what} is {b:?} here, {a:?} there",
-                    first_dir.display()
+                    first_dir
                 ),
             )
         };
@@ -332,24 +399,24 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Manifest, Vec<RunRecord>), SweepError>
     }
     let shard_of = |m: &Manifest| m.shard.unwrap_or(Shard { k: 1, n: 1 });
     let n = shard_of(&m0).n;
-    let mut by_k: BTreeMap<usize, &PathBuf> = BTreeMap::new();
+    let mut by_k: BTreeMap<usize, &String> = BTreeMap::new();
     for (d, (m, _)) in &parts {
         let s = shard_of(m);
         if s.n != n {
-            return Err(folder_err(
+            return Err(label_err(
                 d,
                 format!(
                     "holds shard {s}, but {} holds shard {} (of {n}); all shards must split the \
                      sweep the same way",
-                    first_dir.display(),
+                    first_dir,
                     shard_of(&m0)
                 ),
             ));
         }
         if let Some(other) = by_k.insert(s.k, d) {
-            return Err(folder_err(
+            return Err(label_err(
                 d,
-                format!("shard {s} is given twice (also {})", other.display()),
+                format!("shard {s} is given twice (also {})", other),
             ));
         }
     }
@@ -403,7 +470,7 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Manifest, Vec<RunRecord>), SweepError>
             if dup.len() != got.len() {
                 msg.push_str("; some runs appear twice");
             }
-            return Err(folder_err(d, msg));
+            return Err(label_err(&d, msg));
         }
         all.extend(recs);
     }
