@@ -6,6 +6,7 @@ use std::path::Path;
 use crate::plant::Units;
 use crate::plot::{render_figure, Band, Figure, LineStyle, Panel, PlotError, Series, VLine};
 use crate::record::Trace;
+use crate::scenario::Scenario;
 
 /// What the figures need besides the trace.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -24,6 +25,39 @@ pub struct FigureContext<'a> {
     pub u_limits: (f64, f64),
     /// Length of the "detail" windows after the closure.
     pub detail: f64,
+}
+
+impl<'a> FigureContext<'a> {
+    /// The context of a scenario's figures, as `dzctl run` draws them (detail windows of 2 time
+    /// units).
+    #[must_use]
+    pub fn for_scenario(sc: &'a Scenario) -> Self {
+        Self {
+            name: &sc.file.name,
+            units: sc.plant.as_plant().units(),
+            eps: sc.params.eps,
+            a_2: sc.params.a_2,
+            t_close: sc.t_close(),
+            u_limits: (sc.params.u_min, sc.params.u_max),
+            detail: 2.0,
+        }
+    }
+}
+
+/// Rows kept for the figures: at most about this many.
+pub const MAX_PLOT_ROWS: usize = 20_000;
+
+/// Keep every n-th row of a scenario's time series for its figures, so that at most about
+/// [`MAX_PLOT_ROWS`] rows are drawn (the CSV keeps every row).
+#[must_use]
+pub fn plot_decimation(sc: &Scenario) -> usize {
+    let s = &sc.file.simulation;
+    let step = match s.sample_time {
+        Some(ts) => s.output_dt.max(ts),
+        None => s.output_dt,
+    };
+    let rows = (s.horizon / step).ceil() as usize + 1;
+    rows.div_ceil(MAX_PLOT_ROWS).max(1)
 }
 
 fn col<'t>(tr: &'t Trace, name: &str) -> Result<&'t [f64], PlotError> {
