@@ -21,7 +21,7 @@ fn decimation_keeps_at_most_max_plot_rows() {
     // 12 min every 0.001 min: 12,001 rows, all drawn.
     let sc = Scenario::from_toml_str(CASE2).unwrap();
     assert_eq!(plot_decimation(&sc), 1);
-    for dt in [0.0005, 0.0001, 0.00003] {
+    for dt in [0.0005_f64, 0.0001, 0.00003] {
         let sc = Scenario::from_toml_str(
             &CASE2.replace("output_dt = 0.001", &format!("output_dt = {dt}")),
         )
