@@ -50,8 +50,7 @@ def test_a_dict_error_names_the_dotted_field(root):
     d["plant"]["tau_vv"] = 1.0
     with pytest.raises(dzctl.ScenarioError) as e:
         dzctl.check(d)
-    # `plant` is tagged by its `kind`: the path ends at the table, the message names the key
-    assert e.value.field == "plant" and "unknown field `tau_vv`" in str(e.value)
+    assert e.value.field == "plant.tau_vv" and "unknown field" in str(e.value)
 
 
 def test_a_toml_syntax_error_names_the_line():

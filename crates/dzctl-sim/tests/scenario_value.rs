@@ -82,3 +82,13 @@ fn a_non_table_is_rejected() {
     let e = Scenario::from_value(toml::Value::Float(1.0)).unwrap_err();
     assert!(e.message.contains("table"), "{}", e.message);
 }
+
+#[test]
+fn keys_inside_tagged_tables_are_named_by_their_full_path() {
+    let mut v = tree();
+    set(&mut v, "plant", "tau_vv", toml::Value::Float(1.0));
+    let e = Scenario::from_value(v).unwrap_err();
+    assert_eq!(e.field, "plant.tau_vv");
+    assert!(e.message.contains("unknown field"), "{}", e.message);
+    assert!(!e.message.contains('\n'), "one line: {:?}", e.message);
+}
