@@ -45,7 +45,8 @@ if n < 40 or fail or err:
 PYEOF
 
 echo "== python: notebook examples/python/paper.py executed headless (jupytext + nbclient)"
-MPLBACKEND=Agg "$PY" - <<'PYEOF'
+MPLBACKEND=Agg "$PY" - "$TARGET/paper-executed.ipynb" <<'PYEOF'
+import sys
 import jupytext, nbformat
 from nbclient import NotebookClient
 nb = jupytext.read("examples/python/paper.py")
@@ -53,8 +54,8 @@ twin = nbformat.read("examples/python/paper.ipynb", as_version=4)
 src = lambda n: [(c.cell_type, c.source) for c in n.cells]
 assert src(nb) == src(twin), "examples/python/paper.ipynb is out of date: jupytext --to ipynb examples/python/paper.py"
 NotebookClient(nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": "."}}).execute()
-nbformat.write(nb, "target/paper-executed.ipynb")
-print(f"   executed {sum(c.cell_type == 'code' for c in nb.cells)} code cells -> target/paper-executed.ipynb")
+nbformat.write(nb, sys.argv[1])
+print(f"   executed {sum(c.cell_type == 'code' for c in nb.cells)} code cells -> {sys.argv[1]}")
 PYEOF
 
 echo "== python: done in $((SECONDS - start)) s"

@@ -60,8 +60,7 @@ def sweep(
     # Validate on the client: errors name the file and field here, not in a worker's log.
     info = _dzctl.check_sweep(spec)
     if shards is None:
-        info = client.scheduler_info()
-        workers = info.get("workers", {})
+        workers = client.scheduler_info().get("workers", {})
         shards = max(1, sum(int(w.get("nthreads", 1)) for w in workers.values()))
     if shards < 1:
         raise _dzctl.SweepError(f"shards: must be at least 1, got {shards}")
