@@ -232,45 +232,165 @@ fn mode_str(m: Mode) -> &'static str {
     }
 }
 
-fn output_dict<'py>(py: Python<'py>, out: &Output) -> PyResult<Bound<'py, PyDict>> {
-    let s: &Signals = &out.signals;
-    let d = PyDict::new(py);
-    macro_rules! put {
-        ($($k:literal => $v:expr),* $(,)?) => {
-            $( d.set_item(pyo3::intern!(py, $k), $v)?; )*
-        };
+/// The keys of a step's output, in order.
+const OUTPUT_KEYS: [&str; 25] = [
+    "u",
+    "u_nc",
+    "fault",
+    "mode",
+    "x1",
+    "x1_hat",
+    "x2_hat",
+    "theta1",
+    "theta2",
+    "x1_bar",
+    "f_v1",
+    "sat_x1",
+    "y_d",
+    "yd_dot",
+    "e1",
+    "sat_e1",
+    "T1",
+    "T1f",
+    "x2df",
+    "dx2df",
+    "e2",
+    "f1a_clamped",
+    "saturated",
+    "consecutive_faults",
+    "fallback_active",
+];
+
+/// What one `Controller.step` returns: a read-only mapping (`out["u"]`, `dict(out)`,
+/// `out.keys()`) of the input to apply, the fault, the mode and every signal; `out.u`,
+/// `out.u_nc`, `out.fault` and `out.mode` as attributes too. A mapping object rather than a
+/// `dict` so that a step costs well under a microsecond: the values are converted when read.
+#[pyclass(module = "dzctl._dzctl", name = "StepOutput", frozen, mapping)]
+pub struct StepOutput {
+    out: Output,
+}
+
+impl StepOutput {
+    fn value<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
+        let o = &self.out;
+        let s: &Signals = &o.signals;
+        let f = |v: f64| Ok(Some(v.into_pyobject(py)?.into_any()));
+        let b = |v: bool| Ok(Some(v.into_pyobject(py)?.to_owned().into_any()));
+        match key {
+            "u" => f(s.u),
+            "u_nc" => f(s.u_nc),
+            "fault" => Ok(Some(match o.fault {
+                None => py.None().into_bound(py),
+                Some(e) => e.to_string().into_pyobject(py)?.into_any(),
+            })),
+            "mode" => Ok(Some(mode_str(o.mode).into_pyobject(py)?.into_any())),
+            "x1" => f(s.x1),
+            "x1_hat" => f(s.x1_hat),
+            "x2_hat" => f(s.x2_hat),
+            "theta1" => f(s.theta_hat[0]),
+            "theta2" => f(s.theta_hat[1]),
+            "x1_bar" => f(s.x1_bar),
+            "f_v1" => f(s.f_v1),
+            "sat_x1" => f(s.sat_x1),
+            "y_d" => f(s.y_d),
+            "yd_dot" => f(s.yd_dot),
+            "e1" => f(s.e1),
+            "sat_e1" => f(s.sat_e1),
+            "T1" => f(s.t1),
+            "T1f" => f(s.t1f),
+            "x2df" => f(s.x2df),
+            "dx2df" => f(s.dx2df),
+            "e2" => f(s.e2),
+            "f1a_clamped" => b(s.f1a_clamped),
+            "saturated" => b(s.saturated),
+            "consecutive_faults" => Ok(Some(o.consecutive_faults.into_pyobject(py)?.into_any())),
+            "fallback_active" => b(o.fallback_active),
+            _ => Ok(None),
+        }
     }
-    put!(
-        "u" => s.u,
-        "u_nc" => s.u_nc,
-        "x1" => s.x1,
-        "x1_hat" => s.x1_hat,
-        "x2_hat" => s.x2_hat,
-        "theta1" => s.theta_hat[0],
-        "theta2" => s.theta_hat[1],
-        "x1_bar" => s.x1_bar,
-        "f_v1" => s.f_v1,
-        "sat_x1" => s.sat_x1,
-        "y_d" => s.y_d,
-        "yd_dot" => s.yd_dot,
-        "e1" => s.e1,
-        "sat_e1" => s.sat_e1,
-        "T1" => s.t1,
-        "T1f" => s.t1f,
-        "x2df" => s.x2df,
-        "dx2df" => s.dx2df,
-        "e2" => s.e2,
-        "f1a_clamped" => s.f1a_clamped,
-        "saturated" => s.saturated,
-        "mode" => mode_str(out.mode),
-        "consecutive_faults" => out.consecutive_faults,
-        "fallback_active" => out.fallback_active,
-    );
-    match out.fault {
-        None => d.set_item(pyo3::intern!(py, "fault"), py.None())?,
-        Some(f) => d.set_item(pyo3::intern!(py, "fault"), f.to_string())?,
+}
+
+#[pymethods]
+impl StepOutput {
+    fn __getitem__<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
+        self.value(py, key)?
+            .ok_or_else(|| pyo3::exceptions::PyKeyError::new_err(key.to_string()))
     }
-    Ok(d)
+
+    fn __contains__(&self, key: &str) -> bool {
+        OUTPUT_KEYS.contains(&key)
+    }
+
+    fn __len__(&self) -> usize {
+        OUTPUT_KEYS.len()
+    }
+
+    fn __iter__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        pyo3::types::PyList::new(py, OUTPUT_KEYS)?.call_method0("__iter__")
+    }
+
+    /// The keys, in order.
+    fn keys(&self) -> Vec<&'static str> {
+        OUTPUT_KEYS.to_vec()
+    }
+
+    /// `key` -> value, or `default` for an unknown key.
+    #[pyo3(signature = (key, default = None))]
+    fn get<'py>(
+        &self,
+        py: Python<'py>,
+        key: &str,
+        default: Option<Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        Ok(self
+            .value(py, key)?
+            .or(default)
+            .unwrap_or_else(|| py.None().into_bound(py)))
+    }
+
+    /// The output as a plain `dict`.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for k in OUTPUT_KEYS {
+            d.set_item(k, self.value(py, k)?)?;
+        }
+        Ok(d)
+    }
+
+    /// The input to apply until the next sample.
+    #[getter]
+    fn u(&self) -> f64 {
+        self.out.signals.u
+    }
+
+    /// The unsaturated control u_nc (eq. 85).
+    #[getter]
+    fn u_nc(&self) -> f64 {
+        self.out.signals.u_nc
+    }
+
+    /// What was wrong with this sample, or None.
+    #[getter]
+    fn fault(&self) -> Option<String> {
+        self.out.fault.map(|f| f.to_string())
+    }
+
+    /// `"auto"` or `"manual"`.
+    #[getter]
+    fn mode(&self) -> &'static str {
+        mode_str(self.out.mode)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "<dzctl.StepOutput u={} mode={} fault={}>",
+            self.out.signals.u,
+            mode_str(self.out.mode),
+            self.out
+                .fault
+                .map_or("None".to_string(), |f| format!("{f:?}"))
+        )
+    }
 }
 
 /// How one column of `run_samples` comes from an output.
@@ -359,24 +479,17 @@ impl Controller {
     }
 
     /// One sample: the measurement `x1`, the command `r`, the known term `f_1a` (and `f_1b`,
-    /// `f_2c`) at this sample, and `dt`, the time since the previous call. Returns a dict with
-    /// `u` (the input to apply, always finite and within [u_min, u_max]), `u_nc`, `fault`
-    /// (None, or what was wrong with this sample), `mode`, and every observer and controller
-    /// signal (`x1_hat`, `x2_hat`, `theta1`, `theta2`, `y_d`, `e1`, `T1`, `T1f`, `e2`, ...).
+    /// `f_2c`) at this sample, and `dt`, the time since the previous call. Returns a read-only
+    /// mapping (`StepOutput`: `out["u"]`, `dict(out)`, `out.to_dict()`) with `u` (the input to
+    /// apply, always finite and within [u_min, u_max]), `u_nc`, `fault` (None, or what was wrong
+    /// with this sample), `mode`, and every observer and controller signal (`x1_hat`, `x2_hat`,
+    /// `theta1`, `theta2`, `y_d`, `e1`, `T1`, `T1f`, `e2`, ...).
     #[pyo3(signature = (x1, r, f_1a, dt, *, f_1b = 0.0, f_2c = 0.0))]
     #[allow(clippy::too_many_arguments)] // the signature of the Python method
-    fn step<'py>(
-        &mut self,
-        py: Python<'py>,
-        x1: f64,
-        r: f64,
-        f_1a: f64,
-        dt: f64,
-        f_1b: f64,
-        f_2c: f64,
-    ) -> PyResult<Bound<'py, PyDict>> {
-        let out = self.core.step(x1, r, KnownTerms { f_1a, f_1b, f_2c }, dt);
-        output_dict(py, &out)
+    fn step(&mut self, x1: f64, r: f64, f_1a: f64, dt: f64, f_1b: f64, f_2c: f64) -> StepOutput {
+        StepOutput {
+            out: self.core.step(x1, r, KnownTerms { f_1a, f_1b, f_2c }, dt),
+        }
     }
 
     /// `step` over arrays, in Rust: sample k uses `x1[k]`, `r[k]`, `f_1a[k]` (and `f_1b[k]`,

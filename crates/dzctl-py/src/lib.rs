@@ -30,6 +30,7 @@ fn _dzctl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<run::Run>()?;
     m.add_class::<sweep::SweepResult>()?;
     m.add_class::<controller::Controller>()?;
+    m.add_class::<controller::StepOutput>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -102,6 +102,12 @@ def test_step_returns_every_signal_and_the_mode():
               "y_d", "yd_dot", "saturated", "consecutive_faults", "fallback_active"):
         assert k in out
     assert c.params["f1a_floor"] == 1e-6 and c.params["eps"] == 0.003
+    d = dict(out)
+    assert d == out.to_dict() and len(d) == len(out) == 25 and list(d) == out.keys()
+    assert d["u"] == out.u == out["u"] and out.fault is None and out.mode == "manual"
+    assert out.get("nope", 7) == 7
+    with pytest.raises(KeyError):
+        out["nope"]
 
 
 def test_run_samples_rejects_ragged_arrays():

@@ -8,6 +8,7 @@ from ._dzctl import (
     Run as Run,
     RunError as RunError,
     ScenarioError as ScenarioError,
+    StepOutput as StepOutput,
     SweepError as SweepError,
     SweepResult as SweepResult,
     ShardLike,
