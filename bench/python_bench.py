@@ -1,6 +1,6 @@
 """Timings of the Python bindings, side by side with the CLI's in-process bench.
 
-    python bench/python_bench.py [--repeats 15] [--dzctl target/release/dzctl]
+    python bench/python_bench.py [--repeats 15] [--rounds 5] [--dzctl target/release/dzctl]
 
 Run from the repository root with dzctl installed (pip install ./crates/dzctl-py). Prints
 medians:
@@ -40,23 +40,30 @@ def median_time(f, repeats: int, warmup: int = 2) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=15)
+    ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--dzctl", default="target/release/dzctl")
     a = ap.parse_args()
 
-    # 1. whole runs
-    cli = subprocess.run(
-        [a.dzctl, "bench", CASE2, "--sink", "trace", "--repeats", str(a.repeats), "--json"],
-        capture_output=True, text=True, check=True,
-    )
-    cli_ms = 1000 * json.loads(cli.stdout)["results"][0]["median_s"]
+    # 1. whole runs: rounds alternating the CLI's in-process bench and dzctl.run, so that both
+    # see the same load on a shared machine; the ratio is the median of the rounds' ratios.
     sc = dzctl.load_scenario(CASE2)
-    py_ms = 1000 * median_time(lambda: dzctl.run(sc), a.repeats)
+    cli_ms, py_ms, ratios = [], [], []
+    for _ in range(a.rounds):
+        cli = subprocess.run(
+            [a.dzctl, "bench", CASE2, "--sink", "trace", "--repeats", str(a.repeats), "--json"],
+            capture_output=True, text=True, check=True,
+        )
+        c_ms = 1000 * json.loads(cli.stdout)["results"][0]["median_s"]
+        p_ms = 1000 * median_time(lambda: dzctl.run(sc), a.repeats)
+        cli_ms.append(c_ms)
+        py_ms.append(p_ms)
+        ratios.append(p_ms / c_ms)
     r = dzctl.run(sc)
     cols = [np.array(v) for v in r.timeseries.values()]
     # what building numpy arrays of that size costs when the data has to be copied
     copy_ms = 1000 * median_time(lambda: [np.array(c, copy=True) for c in cols], a.repeats)
-    print(f"dzctl.run(case 2)              {py_ms:8.2f} ms  (median of {a.repeats})")
-    print(f"dzctl bench --sink trace       {cli_ms:8.2f} ms  -> ratio {py_ms / cli_ms:.3f}")
+    print(f"dzctl.run(case 2)              {statistics.median(py_ms):8.2f} ms  (median of {a.rounds} rounds x {a.repeats})")
+    print(f"dzctl bench --sink trace       {statistics.median(cli_ms):8.2f} ms  -> ratio {statistics.median(ratios):.3f} (median of the rounds' ratios; {min(ratios):.3f} to {max(ratios):.3f})")
     print(f"copying the {len(cols)} columns ({len(cols[0])} rows) {copy_ms:8.3f} ms (the binding moves them instead)")
 
     # 2. Controller.step

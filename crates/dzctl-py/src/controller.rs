@@ -540,9 +540,8 @@ impl Controller {
         }
         let core = &mut self.core;
         let (cols, fault, saturated) = py.detach(|| {
-            let mut cols: Vec<Vec<f64>> = (0..SAMPLE_COLUMNS.len())
-                .map(|_| Vec::with_capacity(n))
-                .collect();
+            // One row per sample while stepping (one contiguous write), columns at the end.
+            let mut rows: Vec<[f64; SAMPLE_COLUMNS.len()]> = Vec::with_capacity(n);
             let mut fault = Vec::with_capacity(n);
             let mut saturated = Vec::with_capacity(n);
             for k in 0..n {
@@ -553,12 +552,13 @@ impl Controller {
                 };
                 let h = dt_slice.map_or(dt_scalar, |a| a[k]);
                 let out = core.step(x1[k], r[k], known, h);
-                for (c, (_, get)) in cols.iter_mut().zip(SAMPLE_COLUMNS.iter()) {
-                    c.push(get(&out));
-                }
+                rows.push(SAMPLE_COLUMNS.map(|(_, get)| get(&out)));
                 fault.push(out.fault.is_some());
                 saturated.push(out.signals.saturated);
             }
+            let cols: Vec<Vec<f64>> = (0..SAMPLE_COLUMNS.len())
+                .map(|j| rows.iter().map(|row| row[j]).collect())
+                .collect();
             (cols, fault, saturated)
         });
         let d = PyDict::new(py);
