@@ -48,3 +48,13 @@ def test_default_shards_use_every_worker_and_dicts_work(client):
 def test_an_invalid_sweep_fails_on_the_client(client):
     with pytest.raises(dzctl.SweepError, match="runs"):
         dzctl.sweep(dict(quick_sweep(), runs=0), client=client)
+
+
+def test_two_sweeps_on_one_client_do_not_share_results(client):
+    """Task keys are unique per call: a second, different sweep with the same number of
+    shards gets its own results, not the first sweep's."""
+    a = dzctl.sweep(quick_sweep(), client=client, shards=2)
+    b = dzctl.sweep(dict(quick_sweep(), seed=99), client=client, shards=2)
+    assert a.runs_csv() == dzctl.sweep(quick_sweep()).runs_csv()
+    assert b.runs_csv() == dzctl.sweep(dict(quick_sweep(), seed=99)).runs_csv()
+    assert a.runs_csv() != b.runs_csv()

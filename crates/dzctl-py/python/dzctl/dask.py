@@ -16,6 +16,7 @@ as on a cluster), or pass a dict whose ``base`` is a path valid on the workers.
 from __future__ import annotations
 
 import os
+import uuid
 from typing import Any, Optional
 
 from . import _dzctl
@@ -65,8 +66,11 @@ def sweep(
     if shards < 1:
         raise _dzctl.SweepError(f"shards: must be at least 1, got {shards}")
     shards = min(shards, info["runs"])
+    # Keys unique to this call: Dask returns the stored result of a key it still holds, and two
+    # calls (another sweep, or the same one again) must not share results.
+    tag = f"{info['name']}-{info['fingerprint']}-{uuid.uuid4().hex[:12]}"
     futures = [
-        client.submit(_run_shard, spec, k, shards, threads, pure=False, key=f"dzctl-shard-{k}-of-{shards}")
+        client.submit(_run_shard, spec, k, shards, threads, pure=False, key=f"dzctl-{tag}-shard-{k}-of-{shards}")
         for k in range(1, shards + 1)
     ]
     parts = client.gather(futures)
