@@ -12,12 +12,14 @@
 //! | [`claims`] | the claims report |
 //! | [`plot`], [`figures`] | plotting and the paper's figures |
 //! | [`sweep`] | Monte-Carlo sweeps: distributions, parallel runs, shards, summaries |
+//! | [`outdir`] | output folders: written aside, locked, renamed into place with a manifest |
 
 pub mod claims;
 pub mod command;
 pub mod figures;
 pub mod integrate;
 pub mod metrics;
+pub mod outdir;
 pub mod ph;
 pub mod plant;
 pub mod plot;

@@ -197,16 +197,22 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
             .collect();
         let doc = json!({ "sink": a.sink.name(), "results": items });
         let text = serde_json::to_string_pretty(&doc).map_err(|e| CliError::Run(e.to_string()))?;
-        println!("{text}");
+        outln!("{text}");
         return Ok(());
     }
-    println!(
+    outln!(
         "{:<24} {:>11} {:>11} {:>7} {:>9} {:>5} {:>9}",
-        "scenario", "median", "min", "steps", "rhs evals", "segs", "rows"
+        "scenario",
+        "median",
+        "min",
+        "steps",
+        "rhs evals",
+        "segs",
+        "rows"
     );
     for r in &results {
         let s = &r.summary;
-        println!(
+        outln!(
             "{:<24} {:>11} {:>11} {:>7} {:>9} {:>5} {:>9}",
             r.name,
             fmt_time(r.median()),
@@ -217,7 +223,7 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
             s.rows
         );
     }
-    println!(
+    outln!(
         "(wall time per run, {} timed runs after {} warm-up, sink `{}`{})",
         a.repeats,
         a.warmup,

@@ -18,11 +18,31 @@ impl CliError {
         CliError::Run(format!("{}: {e}", path.display()))
     }
 
+    /// The same error with `source` (the input file) named first.
+    #[must_use]
+    pub fn with_source(self, source: &Path) -> Self {
+        let p = source.display();
+        match self {
+            CliError::Input(m) => CliError::Input(format!("{p}: {m}")),
+            CliError::Run(m) => CliError::Run(format!("{p}: {m}")),
+        }
+    }
+
     /// The process exit code.
     pub fn exit_code(&self) -> i32 {
         match self {
             CliError::Input(_) => 2,
             CliError::Run(_) => 1,
+        }
+    }
+}
+
+impl From<dzctl_sim::outdir::OutDirError> for CliError {
+    fn from(e: dzctl_sim::outdir::OutDirError) -> Self {
+        match e {
+            // --out names a folder that is not ours: an argument to change.
+            dzctl_sim::outdir::OutDirError::NotAnOutput { .. } => CliError::Input(e.to_string()),
+            _ => CliError::Run(e.to_string()),
         }
     }
 }

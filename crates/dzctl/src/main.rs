@@ -3,6 +3,8 @@
 //! Exit codes: 0 success; 1 a run or an output failed; 2 invalid input (arguments, scenario or
 //! sweep file). A claim that does not hold is reported, not an error.
 
+#[macro_use]
+mod print;
 mod bench_cmd;
 mod error;
 mod output;
@@ -15,6 +17,7 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use clap::{Parser, Subcommand};
+use dzctl_sim::outdir::{check_name, InputFile, OutputDir, Provenance};
 use dzctl_sim::scenario::Scenario;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -79,19 +82,69 @@ pub fn load(path: &std::path::Path) -> Result<Scenario, CliError> {
     Scenario::load(path).map_err(|e| CliError::Input(e.to_string()))
 }
 
+/// Loads a scenario and hashes the bytes that were parsed.
+pub fn load_with_hash(path: &std::path::Path) -> Result<(Scenario, InputFile), CliError> {
+    let file = path.display().to_string();
+    let bytes =
+        std::fs::read(path).map_err(|e| CliError::Input(format!("{file}: cannot read: {e}")))?;
+    let text = String::from_utf8(bytes.clone())
+        .map_err(|e| CliError::Input(format!("{file}: not UTF-8 text: {e}")))?;
+    let sc = Scenario::from_toml_str(&text).map_err(|mut e| {
+        e.file = Some(file.clone());
+        CliError::Input(e.to_string())
+    })?;
+    Ok((sc, InputFile::from_bytes(file, &bytes)))
+}
+
+/// `out/<folder>` for a `name` taken from `file`, refused when the name is not a folder name.
+pub fn default_out(file: &str, field: &str, name: &str, folder: &str) -> Result<PathBuf, CliError> {
+    check_name(name).map_err(|why| {
+        CliError::Input(format!(
+            "{file}: {field}: `{}` cannot name the output folder: it {why} (or give --out)",
+            name.escape_debug()
+        ))
+    })?;
+    Ok(PathBuf::from("out").join(folder))
+}
+
+/// The command line, for manifests.
+pub fn command_line() -> Vec<String> {
+    std::env::args().collect()
+}
+
+/// Prints the warning of an output folder whose previous writer died.
+pub fn warn_stale(od: &OutputDir) {
+    if let Some(s) = od.stale() {
+        errln!("dzctl: warning: {s}");
+    }
+}
+
 fn cmd_run(scenario: PathBuf, out: Option<PathBuf>, ts: Option<f64>) -> Result<(), CliError> {
-    let mut sc = load(&scenario)?;
+    let (mut sc, input) = load_with_hash(&scenario)?;
+    let source = scenario.display().to_string();
     if let Some(ts) = ts {
         sc = sc.with_sample_time(ts).map_err(|mut e| {
-            e.file = Some(scenario.display().to_string());
+            e.file = Some(source.clone());
             CliError::Input(e.to_string())
         })?;
     }
-    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&sc.file.name));
+    let dir = match out {
+        Some(d) => d,
+        None => default_out(&source, "name", &sc.file.name, &sc.file.name)?,
+    };
+    let od = OutputDir::begin(&dir)?;
+    warn_stale(&od);
     let pb = spinner();
-    let w = output::run_and_write(&sc, &dir, &|m| pb.set_message(m.to_string()))?;
+    let w = output::run_and_write(&sc, &source, od.path(), &|m| {
+        pb.set_message(m.to_string());
+    })?;
     pb.finish_and_clear();
-    println!(
+    od.commit(&Provenance {
+        command: "run".into(),
+        args: command_line(),
+        inputs: vec![input],
+    })?;
+    outln!(
         "{}: {} of {} claims hold; wrote {} files to {}",
         sc.file.name,
         w.report.holding(),
@@ -100,17 +153,20 @@ fn cmd_run(scenario: PathBuf, out: Option<PathBuf>, ts: Option<f64>) -> Result<(
         dir.display()
     );
     for c in &w.report.claims {
-        println!("  [{}] {}", if c.holds { "holds" } else { "FAILS" }, c.id);
+        outln!("  [{}] {}", if c.holds { "holds" } else { "FAILS" }, c.id);
     }
     let s = &w.summary;
     match s.sample_time {
-        Some(ts) => println!(
+        Some(ts) => outln!(
             "  sampled-data controller: {} samples of {ts}, {} faulty",
-            s.segments, s.faults
+            s.segments,
+            s.faults
         ),
-        None => println!(
+        None => outln!(
             "  integrator: {} steps, {} right-hand-side evaluations, {} segments",
-            s.stats.steps, s.stats.rhs_evals, s.segments
+            s.stats.steps,
+            s.stats.rhs_evals,
+            s.segments
         ),
     }
     Ok(())
@@ -118,18 +174,20 @@ fn cmd_run(scenario: PathBuf, out: Option<PathBuf>, ts: Option<f64>) -> Result<(
 
 fn cmd_check(scenario: PathBuf) -> Result<(), CliError> {
     let sc = load(&scenario)?;
-    println!("{}: valid", scenario.display());
+    outln!("{}: valid", scenario.display());
     let report = dzctl_core::condition_report(&sc.params, sc.file.controller.beta2, None);
-    println!("sufficient conditions (informative; the run does not depend on them):");
+    outln!("sufficient conditions (informative; the run does not depend on them):");
     for c in report.all() {
         let v = match c.verdict {
             dzctl_core::Verdict::Holds => "holds",
             dzctl_core::Verdict::Fails => "FAILS",
             dzctl_core::Verdict::Unknown => "unknown until a run gives the range of f_1a",
         };
-        println!(
+        outln!(
             "  {}: value {:e}, bound {:e}: {v}",
-            c.statement, c.value, c.bound
+            c.statement,
+            c.value,
+            c.bound
         );
     }
     Ok(())
@@ -153,7 +211,7 @@ fn main() -> ExitCode {
     match res {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("dzctl: error: {e}");
+            errln!("dzctl: error: {e}");
             ExitCode::from(e.exit_code() as u8)
         }
     }

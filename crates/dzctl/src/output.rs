@@ -36,14 +36,15 @@ fn plot_decimation(sc: &Scenario) -> usize {
     rows.div_ceil(MAX_PLOT_ROWS).max(1)
 }
 
-/// Runs `sc` and writes `timeseries.csv`, `observer.{png,svg}`, `controller.{png,svg}`,
-/// `claims.md` and `claims.json` into `dir`.
+/// Runs `sc` (read from `source`, named first in errors) and writes `timeseries.csv`,
+/// `observer.{png,svg}`, `controller.{png,svg}`, `claims.md` and `claims.json` into `dir` (the
+/// partial folder of an [`dzctl_sim::outdir::OutputDir`]).
 pub fn run_and_write(
     sc: &Scenario,
+    source: &str,
     dir: &Path,
     progress: &dyn Fn(&str),
 ) -> Result<Written, CliError> {
-    std::fs::create_dir_all(dir).map_err(|e| CliError::io(dir, &e))?;
     let plant = sc.plant.as_plant();
     let csv = dir.join("timeseries.csv");
     let mut sink = (
@@ -54,8 +55,7 @@ pub fn run_and_write(
         MetricsAccumulator::new(metrics_config(sc)),
     );
     progress(&format!("{}: simulating", sc.file.name));
-    let summary =
-        run(sc, &mut sink).map_err(|e| CliError::Run(format!("{}: {e}", sc.file.name)))?;
+    let summary = run(sc, &mut sink).map_err(|e| CliError::Run(format!("{source}: {e}")))?;
     let ((csv_sink, trace), acc) = sink;
     csv_sink.finish().map_err(CliError::Run)?;
     let report = evaluate(sc, &acc.finish());
@@ -70,7 +70,9 @@ pub fn run_and_write(
         u_limits: (sc.params.u_min, sc.params.u_max),
         detail: 2.0,
     };
-    files.extend(write_figures(&trace, &ctx, dir).map_err(|e| CliError::Run(e.to_string()))?);
+    files.extend(
+        write_figures(&trace, &ctx, dir).map_err(|e| CliError::Run(format!("{source}: {e}")))?,
+    );
     let md = dir.join("claims.md");
     std::fs::write(&md, to_markdown(&report)).map_err(|e| CliError::io(&md, &e))?;
     files.push(md);

@@ -3,6 +3,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use dzctl_sim::outdir::{write_atomic, InputFile, OutputDir, Provenance};
 use dzctl_sim::scenario::Scenario;
 
 use crate::error::CliError;
@@ -27,7 +28,9 @@ pub const PAPER_SCENARIOS: [(&str, &str, &str); 3] = [
     ),
 ];
 
-/// Runs every paper scenario into `out/<name>/` and writes `out/index.md` and `out/claims.json`.
+/// Runs every paper scenario into `out/<name>/` (each an atomic [`OutputDir`] with its
+/// `manifest.json`) and then writes `out/index.md` and `out/claims.json` (each replaced
+/// atomically, after all cases are complete).
 pub fn reproduce(out: &Path) -> Result<(), CliError> {
     std::fs::create_dir_all(out).map_err(|e| CliError::io(out, &e))?;
     let pb = crate::spinner();
@@ -38,12 +41,25 @@ pub fn reproduce(out: &Path) -> Result<(), CliError> {
     );
     let mut reports = Vec::new();
     for (file, text, what) in PAPER_SCENARIOS {
+        let source = format!("scenarios/{file}");
         let sc = Scenario::from_toml_str(text).map_err(|mut e| {
-            e.file = Some(format!("scenarios/{file}"));
+            e.file = Some(source.clone());
             CliError::Input(e.to_string())
         })?;
+        dzctl_sim::outdir::check_name(&sc.file.name)
+            .map_err(|why| CliError::Input(format!("{source}: name: {why}")))?;
         let dir = out.join(&sc.file.name);
-        let w = run_and_write(&sc, &dir, &|m| pb.set_message(m.to_string()))?;
+        let od = OutputDir::begin(&dir)?;
+        pb.suspend(|| crate::warn_stale(&od));
+        let w = run_and_write(&sc, &source, od.path(), &|m| pb.set_message(m.to_string()))?;
+        od.commit(&Provenance {
+            command: "reproduce".into(),
+            args: crate::command_line(),
+            inputs: vec![InputFile::from_bytes(
+                format!("{source} (embedded)"),
+                text.as_bytes(),
+            )],
+        })?;
         let _ = writeln!(
             index,
             "| [{}]({}/claims.md) | {what} | {} of {} |",
@@ -53,7 +69,7 @@ pub fn reproduce(out: &Path) -> Result<(), CliError> {
             w.report.claims.len()
         );
         pb.suspend(|| {
-            println!(
+            outln!(
                 "{}: {} of {} claims hold -> {}",
                 sc.file.name,
                 w.report.holding(),
@@ -65,10 +81,10 @@ pub fn reproduce(out: &Path) -> Result<(), CliError> {
     }
     pb.finish_and_clear();
     let idx = out.join("index.md");
-    std::fs::write(&idx, index).map_err(|e| CliError::io(&idx, &e))?;
+    write_atomic(&idx, index.as_bytes())?;
     let js = out.join("claims.json");
     let text = serde_json::to_string_pretty(&reports).map_err(|e| CliError::Run(e.to_string()))?;
-    std::fs::write(&js, text).map_err(|e| CliError::io(&js, &e))?;
-    println!("wrote {}", idx.display());
+    write_atomic(&js, text.as_bytes())?;
+    outln!("wrote {}", idx.display());
     Ok(())
 }

@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 
 use dzctl_sim::claims::{evaluate, metrics_config};
 use dzctl_sim::metrics::{Metrics, MetricsAccumulator};
+use dzctl_sim::outdir::{InputFile, OutputDir, Provenance};
 use dzctl_sim::plot::{render_figure, Band, Figure, LineStyle, Panel, Series};
 use dzctl_sim::record::Trace;
 use dzctl_sim::run::run as run_scenario;
@@ -916,12 +917,24 @@ pub fn run_study(a: &StudyArgs) -> Result<Vec<PathBuf>, CliError> {
     }
     let ts = check_ts(&a.ts, "--ts", &scenarios)?;
     let trace_ts = check_ts(&a.trace_ts, "--trace-ts", &scenarios)?;
-    std::fs::create_dir_all(&a.out).map_err(|e| CliError::io(&a.out, &e))?;
+    for (path, sc) in &scenarios {
+        dzctl_sim::outdir::check_name(&sc.file.name).map_err(|why| {
+            CliError::Input(format!(
+                "{}: name: `{}` cannot name the traces file: it {why}",
+                path.display(),
+                sc.file.name.escape_debug()
+            ))
+        })?;
+    }
+    let od = OutputDir::begin(&a.out)?;
+    crate::warn_stale(&od);
+    let dir = od.path().to_path_buf();
     let pb = crate::spinner();
     let mut studies = Vec::new();
     let mut files = Vec::new();
-    for (_, sc) in &scenarios {
-        let st = study_one(sc, &ts, &|m| pb.set_message(m.to_string()))?;
+    for (path, sc) in &scenarios {
+        let st = study_one(sc, &ts, &|m| pb.set_message(m.to_string()))
+            .map_err(|e| e.with_source(path))?;
         pb.suspend(|| {
             let verdict = match st.first_break() {
                 None => format!(
@@ -937,36 +950,49 @@ pub fn run_study(a: &StudyArgs) -> Result<Vec<PathBuf>, CliError> {
                     st.unbroken_note()
                 ),
             };
-            println!("{}: {verdict}", st.name);
+            outln!("{}: {verdict}", st.name);
         });
         if !trace_ts.is_empty() {
             pb.set_message(format!("{}: traces", sc.file.name));
-            files.extend(trace_figure(sc, &trace_ts, &a.out)?);
+            files.extend(trace_figure(sc, &trace_ts, &dir).map_err(|e| e.with_source(path))?);
         }
         studies.push(st);
     }
     pb.set_message("writing");
-    let csv = a.out.join("study.csv");
+    let csv = dir.join("study.csv");
     std::fs::write(&csv, to_csv(&studies)).map_err(|e| CliError::io(&csv, &e))?;
     files.push(csv);
-    let md = a.out.join("study.md");
+    let md = dir.join("study.md");
     let text = to_markdown(&studies, &command_line(a, &ts, &trace_ts));
     std::fs::write(&md, text).map_err(|e| CliError::io(&md, &e))?;
     files.push(md);
     let fig = study_figure(&studies);
     for ext in ["png", "svg"] {
-        let path = a.out.join(format!("study.{ext}"));
+        let path = dir.join(format!("study.{ext}"));
         render_figure(&fig, &path, (1400, 1900)).map_err(|e| CliError::Run(e.to_string()))?;
         files.push(path);
     }
     pb.finish_and_clear();
+    let mut inputs = Vec::new();
+    for (p, _) in &scenarios {
+        inputs.push(InputFile::read(p)?);
+    }
+    od.commit(&Provenance {
+        command: "sampling-study".into(),
+        args: crate::command_line(),
+        inputs,
+    })?;
+    let files = files
+        .iter()
+        .filter_map(|p| p.strip_prefix(&dir).ok().map(|r| a.out.join(r)))
+        .collect();
     Ok(files)
 }
 
 /// Runs the study and reports what was written.
 pub fn run(a: StudyArgs) -> Result<(), CliError> {
     let files = run_study(&a)?;
-    println!("wrote {} files to {}", files.len(), a.out.display());
+    outln!("wrote {} files to {}", files.len(), a.out.display());
     Ok(())
 }
 

@@ -3,9 +3,10 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use dzctl_sim::outdir::{InputFile, OutputDir, Provenance};
 use dzctl_sim::sweep::{
-    self, execute, merge as merge_shards, write_outputs, ExecOptions, Manifest, Shard, Summary,
-    Sweep,
+    self, execute_into, merge_plan, ExecOptions, Manifest, MergeFailure, OutputWriter, Shard,
+    Summary, Sweep,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -61,12 +62,13 @@ fn progress_bar(len: usize) -> ProgressBar {
 }
 
 fn report(sm: &Summary, dir: &Path, files: &[PathBuf]) {
-    println!(
+    outln!(
         "  {} finished, {} failed; claims held (of finished runs):",
-        sm.ok, sm.failed
+        sm.ok,
+        sm.failed
     );
     for c in &sm.claims {
-        println!(
+        outln!(
             "    {:<24} {}",
             c.id,
             c.fraction
@@ -74,13 +76,13 @@ fn report(sm: &Summary, dir: &Path, files: &[PathBuf]) {
         );
     }
     if let Some(f) = sm.failures.first() {
-        println!("  first failure: run {}: {}", f.index, f.error);
+        outln!("  first failure: run {}: {}", f.index, f.error);
     }
     let names: Vec<String> = files
         .iter()
         .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
         .collect();
-    println!("  wrote {} to {}", names.join(", "), dir.display());
+    outln!("  wrote {} to {}", names.join(", "), dir.display());
 }
 
 /// Runs a sweep.
@@ -95,19 +97,24 @@ pub fn run(a: SweepArgs) -> Result<(), CliError> {
     if a.threads == Some(0) {
         return Err(CliError::Input("--threads: must be at least 1".into()));
     }
-    let dir = a.out.unwrap_or_else(|| {
-        let name = match shard {
-            Some(s) => format!("sweep-{}-shard-{}-of-{}", sw.name, s.k, s.n),
-            None => format!("sweep-{}", sw.name),
-        };
-        PathBuf::from("out").join(name)
-    });
-    std::fs::create_dir_all(&dir).map_err(|e| CliError::io(&dir, &e))?;
-    let traces = dir.join("traces");
+    let file = a.sweep.display().to_string();
+    let dir = match a.out {
+        Some(d) => d,
+        None => {
+            let folder = match shard {
+                Some(s) => format!("sweep-{}-shard-{}-of-{}", sw.name, s.k, s.n),
+                None => format!("sweep-{}", sw.name),
+            };
+            crate::default_out(&file, "name", &sw.name, &folder)?
+        }
+    };
+    let od = OutputDir::begin(&dir)?;
+    crate::warn_stale(&od);
+    let traces = od.path().join("traces");
     if a.keep_traces {
         std::fs::create_dir_all(&traces).map_err(|e| CliError::io(&traces, &e))?;
     }
-    let n = sweep::indices(&sw, shard).len();
+    let n = sweep::count(&sw, shard);
     let threads = a.threads.unwrap_or_else(sweep::current_threads);
     let pb = progress_bar(n);
     let t0 = Instant::now();
@@ -116,19 +123,24 @@ pub fn run(a: SweepArgs) -> Result<(), CliError> {
         threads: a.threads,
         trace_dir: a.keep_traces.then_some(traces.as_path()),
     };
-    let records = execute(&sw, &opts, &|| pb.inc(1)).map_err(CliError::Run)?;
+    let manifest = Manifest::new(&sw, shard);
+    let mut w = OutputWriter::create(od.path(), &manifest).map_err(CliError::Run)?;
+    execute_into(&sw, &opts, &|| pb.inc(1), &mut |r| w.push(&r)).map_err(CliError::Run)?;
     pb.finish_and_clear();
     let t_runs = t0.elapsed().as_secs_f64();
-    let manifest = Manifest::new(&sw, shard);
     let t1 = Instant::now();
-    let (sm, files) =
-        write_outputs(&dir, &manifest, &records, !a.no_plots).map_err(CliError::Run)?;
+    let (sm, files) = w.finish(!a.no_plots).map_err(CliError::Run)?;
+    od.commit(&Provenance {
+        command: "sweep".into(),
+        args: crate::command_line(),
+        inputs: vec![InputFile::read(&a.sweep)?],
+    })?;
     let t_out = t1.elapsed().as_secs_f64();
     let scope = match shard {
         Some(s) => format!("shard {s}: {n} of {} runs", sw.runs),
         None => format!("{n} runs"),
     };
-    println!(
+    outln!(
         "{}: {scope} in {:.2} s on {threads} thread{} ({:.0} runs/s), outputs {:.2} s",
         sw.name,
         t_runs,
@@ -140,31 +152,62 @@ pub fn run(a: SweepArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Merges shard outputs.
+/// Merges shard outputs, streaming the rows (one of each shard in memory at a time).
 pub fn merge(a: MergeArgs) -> Result<(), CliError> {
-    let (manifest, records) =
-        merge_shards(&a.shards).map_err(|e| CliError::Input(e.to_string()))?;
-    let dir = a
-        .out
-        .unwrap_or_else(|| PathBuf::from("out").join(format!("sweep-{}", manifest.name)));
-    if let Ok(out) = dir.canonicalize() {
-        for s in &a.shards {
-            if s.canonicalize().ok().as_deref() == Some(out.as_path()) {
-                return Err(CliError::Input(format!(
-                    "--out {}: is one of the shard folders; choose another folder",
-                    dir.display()
-                )));
-            }
+    let plan = merge_plan(&a.shards).map_err(|e| CliError::Input(e.to_string()))?;
+    let manifest = plan.manifest().clone();
+    let dir = match a.out {
+        Some(d) => d,
+        None => {
+            let src = a.shards[0].join("sweep.json").display().to_string();
+            crate::default_out(
+                &src,
+                "name",
+                &manifest.name,
+                &format!("sweep-{}", manifest.name),
+            )?
+        }
+    };
+    for s in &a.shards {
+        let same = match (dir.canonicalize(), s.canonicalize()) {
+            (Ok(o), Ok(s)) => o == s,
+            _ => false,
+        };
+        if same {
+            return Err(CliError::Input(format!(
+                "--out {}: is one of the shard folders; choose another folder",
+                dir.display()
+            )));
         }
     }
-    let (sm, files) =
-        write_outputs(&dir, &manifest, &records, !a.no_plots).map_err(CliError::Run)?;
-    println!(
+    let od = OutputDir::begin(&dir)?;
+    crate::warn_stale(&od);
+    let mut w = OutputWriter::create(od.path(), &manifest).map_err(CliError::Run)?;
+    let mut rows = 0usize;
+    plan.for_each(&mut |r| {
+        rows += 1;
+        w.push(&r)
+    })
+    .map_err(|e| match e {
+        MergeFailure::Input(e) => CliError::Input(e.to_string()),
+        MergeFailure::Output(m) => CliError::Run(m),
+    })?;
+    let (sm, files) = w.finish(!a.no_plots).map_err(CliError::Run)?;
+    let mut inputs = Vec::new();
+    for s in &a.shards {
+        inputs.push(InputFile::read(&s.join("sweep.json"))?);
+    }
+    od.commit(&Provenance {
+        command: "sweep-merge".into(),
+        args: crate::command_line(),
+        inputs,
+    })?;
+    outln!(
         "{}: merged {} shard{} into {} runs",
         manifest.name,
         a.shards.len(),
         if a.shards.len() == 1 { "" } else { "s" },
-        records.len()
+        rows
     );
     report(&sm, &dir, &files);
     Ok(())

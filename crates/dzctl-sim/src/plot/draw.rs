@@ -22,14 +22,14 @@ use plotters::style::text_anchor::{HPos, VPos};
 use super::font::{self, text_size, TextMode};
 use super::geom::{self, Pt, Rect};
 use super::ticks::{nice_ticks, Axis};
-use super::{Band, Histogram, LineStyle, Panel, PlotError, VLine, PALETTE};
+use super::{Band, BinnedHistogram, Histogram, LineStyle, Panel, PlotError, VLine, PALETTE};
 
 /// One grid cell to draw.
 pub(super) enum Cell<'a> {
     /// A line-plot panel.
     Panel(&'a Panel),
     /// A histogram.
-    Hist(&'a Histogram),
+    Hist(&'a BinnedHistogram),
 }
 
 /// Wraps any plotters error as [`PlotError::Render`].
@@ -244,9 +244,68 @@ fn prepare_panel(p: &Panel) -> Result<Content<'_>, PlotError> {
 /// Upper bound on histogram bins.
 const MAX_BINS: usize = 4096;
 
-fn prepare_hist(h: &Histogram) -> Result<Content<'_>, PlotError> {
-    let finite: Vec<f64> = h.values.iter().copied().filter(|v| v.is_finite()).collect();
-    let omitted = h.values.len() - finite.len();
+/// The bins of a histogram of `n` finite values with extent `[lo, hi]` and `requested` bins
+/// (0: `√n` clamped to 5..=60): `(first edge, last edge, number)`. Constant data get one bar
+/// centred on the value, a tenth of the padded view wide on each side. `None` when the range
+/// cannot be drawn.
+#[must_use]
+pub fn hist_bins(lo: f64, hi: f64, n: usize, requested: usize) -> Option<(f64, f64, usize)> {
+    let view = geom::pad_range(lo, hi, 0.0)?;
+    let (blo, bhi, bins) = if geom::is_degenerate(lo, hi) {
+        let d = (view.1 - view.0) / 10.0;
+        (lo - d, hi + d, 1)
+    } else if requested == 0 {
+        (lo, hi, ((n as f64).sqrt().ceil() as usize).clamp(5, 60))
+    } else {
+        (lo, hi, requested.min(MAX_BINS))
+    };
+    Some((blo, bhi, bins))
+}
+
+/// The bin of `v` among [`hist_bins`]'s `(first edge, last edge, number)`: equal widths
+/// `(bhi − blo)/bins`, the last bin closed.
+#[must_use]
+pub fn bin_of(v: f64, blo: f64, bhi: f64, bins: usize) -> usize {
+    let width = (bhi - blo) / bins as f64;
+    (((v - blo) / width).floor().max(0.0) as usize).min(bins - 1)
+}
+
+impl Histogram {
+    /// The counts of [`Histogram::values`] in the bins that are drawn.
+    ///
+    /// # Errors
+    /// [`PlotError::Unrepresentable`]-style errors when the data range cannot be drawn.
+    pub fn binned(&self) -> Result<BinnedHistogram, PlotError> {
+        let finite: Vec<f64> = self
+            .values
+            .iter()
+            .copied()
+            .filter(|v| v.is_finite())
+            .collect();
+        let omitted = self.values.len() - finite.len();
+        let extent = geom::extent(finite.iter().copied());
+        let mut counts = Vec::new();
+        if let Some((lo, hi)) = extent {
+            let (blo, bhi, bins) = hist_bins(lo, hi, finite.len(), self.bins)
+                .ok_or_else(|| unrepresentable(&self.title))?;
+            counts = vec![0usize; bins];
+            for v in &finite {
+                counts[bin_of(*v, blo, bhi, bins)] += 1;
+            }
+        }
+        Ok(BinnedHistogram {
+            title: self.title.clone(),
+            x_label: self.x_label.clone(),
+            extent,
+            counts,
+            omitted,
+            markers: self.markers.clone(),
+        })
+    }
+}
+
+fn prepare_hist(h: &BinnedHistogram) -> Result<Content<'_>, PlotError> {
+    let omitted = h.omitted;
     let note = (omitted > 0).then(|| format!("{omitted} non-finite omitted"));
     let mut content = Content {
         title: &h.title,
@@ -261,29 +320,16 @@ fn prepare_hist(h: &Histogram) -> Result<Content<'_>, PlotError> {
         no_data: true,
         note,
     };
-    let Some((lo, hi)) = geom::extent(finite.iter().copied()) else {
+    let Some((lo, hi)) = h.extent else {
         return Ok(content);
     };
-    // Constant data: one narrow bar centred on the value.
     let view = geom::pad_range(lo, hi, 0.0).ok_or_else(|| unrepresentable(&h.title))?;
-    let (blo, bhi, bins) = if geom::is_degenerate(lo, hi) {
-        let d = (view.1 - view.0) / 10.0;
-        (lo - d, hi + d, 1)
-    } else if h.bins == 0 {
-        (
-            lo,
-            hi,
-            ((finite.len() as f64).sqrt().ceil() as usize).clamp(5, 60),
-        )
-    } else {
-        (lo, hi, h.bins.min(MAX_BINS))
-    };
+    let n: usize = h.counts.iter().sum();
+    let (blo, bhi, bins) = hist_bins(lo, hi, n, h.counts.len())
+        .filter(|(_, _, b)| *b == h.counts.len())
+        .ok_or_else(|| unrepresentable(&h.title))?;
     let width = (bhi - blo) / bins as f64;
-    let mut counts = vec![0usize; bins];
-    for v in &finite {
-        let k = (((v - blo) / width).floor().max(0.0) as usize).min(bins - 1);
-        counts[k] += 1;
-    }
+    let counts = &h.counts;
     let max_count = counts.iter().copied().max().unwrap_or(0).max(1);
     content.bars = counts
         .iter()

@@ -175,6 +175,27 @@ pub struct Histogram {
     pub markers: Vec<VLine>,
 }
 
+/// A histogram already counted: what [`Histogram::binned`] makes of its values, or what a
+/// caller that cannot hold the values (a sweep of 10⁸ runs) counts itself with [`hist_bins`]
+/// and [`bin_of`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct BinnedHistogram {
+    /// Title above the axes.
+    pub title: String,
+    /// x-axis label.
+    pub x_label: String,
+    /// Smallest and largest finite value (None: no finite value).
+    pub extent: Option<(f64, f64)>,
+    /// Count per bin, the bins of [`hist_bins`] for the extent and the number of finite values.
+    pub counts: Vec<usize>,
+    /// Non-finite values left out (noted in the legend).
+    pub omitted: usize,
+    /// Vertical markers.
+    pub markers: Vec<VLine>,
+}
+
+pub use draw::{bin_of, hist_bins};
+
 /// The Okabe–Ito colour-blind-safe palette as RGB, in the order used for
 /// series: blue, vermillion, bluish green, orange, reddish purple, sky blue,
 /// black, yellow. [`Series::color`] indexes this array.
@@ -277,6 +298,24 @@ pub fn render_figure(fig: &Figure, path: &Path, size: (u32, u32)) -> Result<(), 
 pub fn render_histograms(
     title: &str,
     hists: &[Histogram],
+    columns: usize,
+    path: &Path,
+    size: (u32, u32),
+) -> Result<(), PlotError> {
+    let binned = hists
+        .iter()
+        .map(Histogram::binned)
+        .collect::<Result<Vec<_>, _>>()?;
+    render_binned_histograms(title, &binned, columns, path, size)
+}
+
+/// [`render_histograms`] for histograms already counted.
+///
+/// # Errors
+/// As [`render_histograms`].
+pub fn render_binned_histograms(
+    title: &str,
+    hists: &[BinnedHistogram],
     columns: usize,
     path: &Path,
     size: (u32, u32),

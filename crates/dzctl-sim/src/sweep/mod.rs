@@ -7,9 +7,9 @@
 //! |---|---|
 //! | [`Sweep`] | a validated sweep file; [`Sweep::draw`] and [`Sweep::scenario`] give run i |
 //! | [`Shard`] | `K/N`, 1-based: shard K runs the indices i with `i % N == K − 1` |
-//! | [`execute`] | runs a sweep (or one shard) on the current rayon pool |
+//! | [`execute`], [`execute_into`] | runs a sweep (or one shard) on the current rayon pool |
 //! | [`RunRecord`], [`METRICS`] | one run's row of `runs.csv` |
-//! | [`write_outputs`], [`read_output`], [`merge`] | output folders and shard merging |
+//! | [`OutputWriter`], [`write_outputs`], [`read_output`], [`merge_plan`] | output folders (streamed) and shard merging |
 //! | [`summarize`], [`Summary`] | the quantile summary (`summary.json`, `summary.md`) |
 //!
 //! Determinism: the draws of run i come from ChaCha8 streams keyed by (seed, field) on stream
@@ -33,17 +33,20 @@ use crate::scenario::Scenario;
 mod dist;
 mod path;
 mod spec;
+mod stream;
 mod summary;
 mod table;
 
 pub use dist::{fnv1a, run_seed, standard_normal_mass, stream, Dist, MIN_TRUNCATED_MASS};
 pub use spec::{Draw, Sweep, Vary, MAX_RUNS};
+pub use stream::{Built, SummaryBuilder, DEFAULT_BUDGET};
 pub use summary::{
-    histograms, quantile, stats, summarize, to_markdown, ClaimRate, Failure, NamedStats, Stats,
-    Summary,
+    histograms, quantile, render_summary_histograms, stats, summarize, to_markdown, ClaimRate,
+    Failure, NamedStats, Stats, Summary,
 };
 pub use table::{
-    merge, read_output, read_runs_csv, write_outputs, write_runs_csv, Manifest, OUTPUT_FILES,
+    merge, merge_plan, read_manifest, read_output, read_runs_csv, write_outputs, write_runs_csv,
+    Manifest, MergeFailure, MergePlan, OutputWriter, RunsReader, RunsWriter, OUTPUT_FILES,
 };
 
 /// A rejected sweep file, shard spec or shard folder: where and why, in one line. The same type
@@ -234,8 +237,15 @@ pub fn indices(sweep: &Sweep, shard: Option<Shard>) -> Vec<usize> {
     }
 }
 
+/// Runs that are in flight or waiting to be delivered in order, at most: [`execute_into`] runs
+/// the indices in blocks of this many, in parallel within a block, and hands each block's
+/// records over in index order before starting the next, so memory does not grow with the
+/// number of runs.
+pub const REORDER_BLOCK: usize = 1024;
+
 /// Runs a sweep (or the shard of `opts`) in parallel and returns the records in index order.
-/// `progress` is called from the worker threads after each run.
+/// `progress` is called from the worker threads after each run. Holds every record: for large
+/// sweeps use [`execute_into`].
 ///
 /// # Errors
 /// A thread pool that cannot be built, or a time series that cannot be written.
@@ -244,15 +254,51 @@ pub fn execute(
     opts: &ExecOptions<'_>,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<RunRecord>, String> {
-    let idx = indices(sweep, opts.shard);
-    let work = || {
-        idx.par_iter()
-            .map(|&i| {
-                let r = run_one(sweep, i, opts.trace_dir);
-                progress();
-                r
-            })
-            .collect::<Result<Vec<_>, String>>()
+    let mut out = Vec::new();
+    execute_into(sweep, opts, progress, &mut |r| {
+        out.push(r);
+        Ok(())
+    })?;
+    Ok(out)
+}
+
+/// Runs a sweep (or the shard of `opts`) in parallel and hands every record to `each` in index
+/// order, holding at most [`REORDER_BLOCK`] records at a time.
+///
+/// # Errors
+/// A thread pool that cannot be built, a time series that cannot be written, or an error of
+/// `each` (which stops the sweep).
+pub fn execute_into(
+    sweep: &Sweep,
+    opts: &ExecOptions<'_>,
+    progress: &(dyn Fn() + Sync),
+    each: &mut (dyn FnMut(RunRecord) -> Result<(), String> + Send),
+) -> Result<(), String> {
+    let (start, step) = match opts.shard {
+        Some(s) => (s.k - 1, s.n),
+        None => (0, 1),
+    };
+    let mut work = || -> Result<(), String> {
+        let mut next = start;
+        while next < sweep.runs {
+            let block: Vec<usize> = (next..sweep.runs)
+                .step_by(step)
+                .take(REORDER_BLOCK)
+                .collect();
+            next = block.last().map_or(sweep.runs, |l| l + step);
+            let recs = block
+                .par_iter()
+                .map(|&i| {
+                    let r = run_one(sweep, i, opts.trace_dir);
+                    progress();
+                    r
+                })
+                .collect::<Result<Vec<_>, String>>()?;
+            for r in recs {
+                each(r)?;
+            }
+        }
+        Ok(())
     };
     match opts.threads {
         Some(n) => rayon::ThreadPoolBuilder::new()
@@ -261,6 +307,15 @@ pub fn execute(
             .map_err(|e| format!("cannot start {n} threads: {e}"))?
             .install(work),
         None => work(),
+    }
+}
+
+/// The number of runs a sweep (or shard) has.
+#[must_use]
+pub fn count(sweep: &Sweep, shard: Option<Shard>) -> usize {
+    match shard {
+        Some(s) => sweep.runs.saturating_sub(s.k - 1).div_ceil(s.n),
+        None => sweep.runs,
     }
 }
 

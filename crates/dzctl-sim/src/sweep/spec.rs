@@ -253,6 +253,54 @@ fn build_dist(who: &str, r: &RawVary) -> Result<Dist, SweepError> {
 
 const SENSOR_SEED: &str = "sensor.seed";
 
+/// How an override is named in errors: `set.<path>`, or `output_dt` for the shorthand.
+fn set_name(path: &str, shorthand: bool) -> String {
+    if shorthand && path == "simulation.output_dt" {
+        "output_dt".into()
+    } else {
+        format!("set.{path}")
+    }
+}
+
+/// Whether scenario field `field` lies in or contains the override `path`.
+fn overlaps(field: &str, path: &str) -> bool {
+    let inside = |a: &str, b: &str| {
+        a == b || (a.starts_with(b) && matches!(a.as_bytes().get(b.len()), Some(b'.' | b'[')))
+    };
+    !field.is_empty() && (inside(field, path) || inside(path, field))
+}
+
+/// The override to blame for an invalid base-with-overrides: the one whose path overlaps the
+/// scenario's error field; otherwise the first one whose addition (in order) makes the
+/// scenario fail to parse or validate; otherwise `set`.
+fn blame_set(
+    base: &Value,
+    overrides: &[(String, FieldPath, Value)],
+    field: &str,
+    shorthand: bool,
+) -> String {
+    if let Some((p, _, _)) = overrides
+        .iter()
+        .filter(|(p, _, _)| overlaps(field, p))
+        .max_by_key(|(p, _, _)| p.len())
+    {
+        return set_name(p, shorthand);
+    }
+    let mut v = base.clone();
+    for (p, fp, val) in overrides {
+        if path::set(&mut v, fp, val.clone()).is_err() {
+            return set_name(p, shorthand);
+        }
+        let ok = path::to_file(v.clone())
+            .ok()
+            .is_some_and(|f| Scenario::from_file(f).is_ok());
+        if !ok {
+            return set_name(p, shorthand);
+        }
+    }
+    "set".into()
+}
+
 impl Sweep {
     /// Reads and validates a sweep file; `base` is resolved relative to the file's folder.
     ///
@@ -323,8 +371,10 @@ impl Sweep {
             fixed.insert(0, ("simulation.output_dt".into(), Value::Float(dt)));
         }
         let mut fixed_paths = BTreeSet::new();
+        let base_before = base_value.clone();
+        let mut parsed: Vec<(String, FieldPath, Value)> = Vec::new();
         for (p, v) in &fixed {
-            let who = format!("set.{p}");
+            let who = set_name(p, raw.output_dt.is_some());
             let fp = FieldPath::parse(p).map_err(|m| err(&who, m))?;
             if p == SENSOR_SEED {
                 return Err(err(
@@ -336,25 +386,18 @@ impl Sweep {
             path::check(&base_value, &fp, v, false).map_err(|m| err(&who, m))?;
             path::set(&mut base_value, &fp, v.clone()).map_err(|m| err(&who, m))?;
             fixed_paths.insert(p.clone());
+            parsed.push((p.clone(), fp, v.clone()));
         }
+        let blame = |field: &str| blame_set(&base_before, &parsed, field, raw.output_dt.is_some());
         let base_file = path::to_file(base_value.clone()).map_err(|m| {
             err(
-                "set",
+                blame(""),
                 format!("the base scenario with the [set] overrides does not parse: {m}"),
             )
         })?;
         let base = Scenario::from_file(base_file).map_err(|e| {
-            let field = if e.field.is_empty() {
-                "set".to_string()
-            } else if fixed_paths.contains(&e.field) {
-                format!("set.{}", e.field)
-            } else if e.field == "simulation.output_dt" && raw.output_dt.is_some() {
-                "output_dt".to_string()
-            } else {
-                "set".to_string()
-            };
             err(
-                field,
+                blame(&e.field),
                 format!(
                     "the base scenario with the overrides is invalid: {}: {}",
                     e.field, e.message

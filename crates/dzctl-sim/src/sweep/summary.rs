@@ -5,9 +5,10 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use super::stream::{Built, SummaryBuilder};
 use super::table::Manifest;
-use super::{Outcome, RunRecord, Shard, METRICS};
-use crate::plot::{render_histograms, Histogram, PlotError, VLine};
+use super::{RunRecord, Shard, METRICS};
+use crate::plot::{render_binned_histograms, BinnedHistogram, PlotError};
 
 /// Order statistics of one column.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -43,18 +44,32 @@ pub struct Stats {
 /// On an empty slice.
 #[must_use]
 pub fn quantile(sorted: &[f64], p: f64) -> f64 {
-    let n = sorted.len();
-    assert!(n > 0, "quantile of no values");
+    assert!(!sorted.is_empty(), "quantile of no values");
+    quantile_by(sorted.len(), p, |i| sorted[i])
+}
+
+/// The ranks [`quantile`] reads for `p` among `n > 0` values: `(⌊h⌋, min(⌊h⌋ + 1, n − 1))`
+/// with `h = (n − 1)p`.
+pub(super) fn quantile_ranks(n: usize, p: f64) -> (usize, usize) {
     let h = (n - 1) as f64 * p;
     let lo = h.floor() as usize;
-    let hi = (lo + 1).min(n - 1);
+    (lo, (lo + 1).min(n - 1))
+}
+
+/// [`quantile`] with the order statistic of rank i given by `at(i)` (type 7, as there).
+fn quantile_by(n: usize, p: f64, at: impl Fn(usize) -> f64) -> f64 {
+    let h = (n - 1) as f64 * p;
+    let (lo, hi) = quantile_ranks(n, p);
     let w = h - lo as f64;
     if w == 0.0 {
-        sorted[lo]
+        at(lo)
     } else {
-        sorted[lo] + w * (sorted[hi] - sorted[lo])
+        at(lo) + w * (at(hi) - at(lo))
     }
 }
+
+/// The quantile levels of [`Stats`].
+pub(super) const LEVELS: [f64; 5] = [0.05, 0.25, 0.5, 0.75, 0.95];
 
 /// The statistics of `values`. They depend only on the multiset of values: the mean and
 /// standard deviation are summed over the sorted values, so the order of the runs does not
@@ -73,39 +88,48 @@ pub fn stats(values: impl IntoIterator<Item = f64>) -> Stats {
         })
         .collect();
     v.sort_by(f64::total_cmp);
+    stats_of_sorted(&v, nonfinite)
+}
+
+fn empty_stats(nonfinite: usize) -> Stats {
+    Stats {
+        count: 0,
+        nonfinite,
+        mean: None,
+        std: None,
+        min: None,
+        p5: None,
+        p25: None,
+        p50: None,
+        p75: None,
+        p95: None,
+        max: None,
+    }
+}
+
+/// [`stats`] of finite values already sorted by [`f64::total_cmp`].
+pub(super) fn stats_of_sorted(v: &[f64], nonfinite: usize) -> Stats {
     let n = v.len();
     if n == 0 {
-        return Stats {
-            count: 0,
-            nonfinite,
-            mean: None,
-            std: None,
-            min: None,
-            p5: None,
-            p25: None,
-            p50: None,
-            p75: None,
-            p95: None,
-            max: None,
-        };
+        return empty_stats(nonfinite);
     }
     let mean = v.iter().sum::<f64>() / n as f64;
     let std = (n > 1).then(|| {
         let ss: f64 = v.iter().map(|x| (x - mean) * (x - mean)).sum();
         (ss / (n - 1) as f64).sqrt()
     });
-    let q = |p| Some(quantile(&v, p));
+    let q = |p| Some(quantile(v, p));
     Stats {
         count: n,
         nonfinite,
         mean: Some(mean),
         std,
         min: Some(v[0]),
-        p5: q(0.05),
-        p25: q(0.25),
-        p50: q(0.5),
-        p75: q(0.75),
-        p95: q(0.95),
+        p5: q(LEVELS[0]),
+        p25: q(LEVELS[1]),
+        p50: q(LEVELS[2]),
+        p75: q(LEVELS[3]),
+        p95: q(LEVELS[4]),
         max: Some(v[n - 1]),
     }
 }
@@ -145,7 +169,7 @@ pub struct Failure {
 }
 
 /// Most failed runs listed in a summary.
-const MAX_FAILURES_LISTED: usize = 20;
+pub(super) const MAX_FAILURES_LISTED: usize = 20;
 
 /// The summary of a sweep, or of one shard of it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -180,7 +204,7 @@ pub struct Summary {
     pub failures_not_listed: usize,
 }
 
-fn metric_description(name: &str) -> String {
+pub(super) fn metric_description(name: &str) -> String {
     METRICS
         .iter()
         .find(|d| d.name == name)
@@ -188,81 +212,23 @@ fn metric_description(name: &str) -> String {
         .unwrap_or_default()
 }
 
-/// Summarises records (in any order) of the sweep described by `manifest`.
+/// Summarises records (in any order) of the sweep described by `manifest`, in memory; for
+/// runs that do not fit, push them through a bounded [`SummaryBuilder`] instead (same numbers).
 #[must_use]
 pub fn summarize(manifest: &Manifest, records: &[RunRecord]) -> Summary {
-    let mut recs: Vec<&RunRecord> = records.iter().collect();
-    recs.sort_by_key(|r| r.index);
-    let ok: Vec<(&Vec<f64>, &Vec<bool>)> = recs
-        .iter()
-        .filter_map(|r| match &r.outcome {
-            Outcome::Ok { metrics, holds } => Some((metrics, holds)),
-            Outcome::Failed(_) => None,
-        })
-        .collect();
-    let failures_all: Vec<Failure> = recs
-        .iter()
-        .filter_map(|r| match &r.outcome {
-            Outcome::Failed(e) => Some(Failure {
-                index: r.index,
-                error: e.clone(),
-            }),
-            Outcome::Ok { .. } => None,
-        })
-        .collect();
-    let parameters = manifest
-        .fields
-        .iter()
-        .enumerate()
-        .map(|(j, f)| NamedStats {
-            name: f.clone(),
-            description: "drawn value".into(),
-            stats: stats(recs.iter().map(|r| r.values[j])),
-        })
-        .collect();
-    let metrics = manifest
-        .metrics
-        .iter()
-        .enumerate()
-        .map(|(j, name)| NamedStats {
-            name: name.clone(),
-            description: metric_description(name),
-            stats: stats(ok.iter().map(|(m, _)| m[j])),
-        })
-        .collect();
-    let rate = |id: String, held: usize| ClaimRate {
-        id,
-        held,
-        of: ok.len(),
-        fraction: (!ok.is_empty()).then(|| held as f64 / ok.len() as f64),
-    };
-    let mut claims: Vec<ClaimRate> = manifest
-        .claims
-        .iter()
-        .enumerate()
-        .map(|(j, id)| rate(id.clone(), ok.iter().filter(|(_, h)| h[j]).count()))
-        .collect();
-    claims.push(rate(
-        "all".into(),
-        ok.iter().filter(|(_, h)| h.iter().all(|&b| b)).count(),
-    ));
-    let failed = failures_all.len();
-    let failures: Vec<Failure> = failures_all.into_iter().take(MAX_FAILURES_LISTED).collect();
-    Summary {
-        name: manifest.name.clone(),
-        description: manifest.description.clone(),
-        fingerprint: manifest.fingerprint.clone(),
-        seed: manifest.seed,
-        runs: manifest.runs,
-        shard: manifest.shard,
-        runs_in_summary: recs.len(),
-        ok: ok.len(),
-        failed,
-        failures_not_listed: failed - failures.len(),
-        parameters,
-        metrics,
-        claims,
-        failures,
+    built(manifest, records).summary
+}
+
+fn built(manifest: &Manifest, records: &[RunRecord]) -> Built {
+    let mut b = SummaryBuilder::in_memory(manifest);
+    for r in records {
+        if let Err(e) = b.push(r) {
+            panic!("record does not match the manifest: {e}");
+        }
+    }
+    match b.finish() {
+        Ok(x) => x,
+        Err(e) => panic!("in-memory summary cannot fail: {e}"),
     }
 }
 
@@ -380,31 +346,19 @@ pub fn histograms(
     records: &[RunRecord],
     dir: &Path,
 ) -> Result<Vec<PathBuf>, PlotError> {
-    let mut hists = Vec::new();
-    for (j, name) in manifest.metrics.iter().enumerate() {
-        let values: Vec<f64> = records
-            .iter()
-            .filter_map(|r| match &r.outcome {
-                Outcome::Ok { metrics, .. } => Some(metrics[j]),
-                Outcome::Failed(_) => None,
-            })
-            .collect();
-        hists.push(hist(
-            name,
-            &metric_description(name),
-            values,
-            sm.metrics.get(j),
-        ));
-    }
-    for (j, name) in manifest.fields.iter().enumerate() {
-        let values: Vec<f64> = records.iter().map(|r| r.values[j]).collect();
-        hists.push(hist(
-            &format!("drawn {name}"),
-            "drawn value (all runs)",
-            values,
-            sm.parameters.get(j),
-        ));
-    }
+    render_summary_histograms(sm, &built(manifest, records).histograms, dir)
+}
+
+/// Writes `histograms.png` and `histograms.svg` of counted histograms (from
+/// [`SummaryBuilder::finish`]) into `dir`.
+///
+/// # Errors
+/// A [`PlotError`] from rendering.
+pub fn render_summary_histograms(
+    sm: &Summary,
+    hists: &[BinnedHistogram],
+    dir: &Path,
+) -> Result<Vec<PathBuf>, PlotError> {
     let title = match sm.shard {
         Some(sh) => format!(
             "sweep {}: shard {sh}, {} runs ({} failed)",
@@ -418,27 +372,8 @@ pub fn histograms(
     let mut files = Vec::new();
     for ext in ["png", "svg"] {
         let p = dir.join(format!("histograms.{ext}"));
-        render_histograms(&title, &hists, columns, &p, size)?;
+        render_binned_histograms(&title, hists, columns, &p, size)?;
         files.push(p);
     }
     Ok(files)
-}
-
-fn hist(name: &str, x_label: &str, values: Vec<f64>, st: Option<&NamedStats>) -> Histogram {
-    let markers = st
-        .and_then(|s| s.stats.p50)
-        .map(|m| {
-            vec![VLine {
-                x: m,
-                label: "median".into(),
-            }]
-        })
-        .unwrap_or_default();
-    Histogram {
-        title: name.to_string(),
-        x_label: x_label.to_string(),
-        values,
-        bins: 0,
-        markers,
-    }
 }

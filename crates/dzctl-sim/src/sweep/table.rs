@@ -6,8 +6,10 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::summary::{histograms, summarize, to_markdown, Summary};
-use super::{Outcome, RunRecord, Shard, Sweep, SweepError, METRICS};
+use super::stream::{SummaryBuilder, DEFAULT_BUDGET};
+use super::summary::{render_summary_histograms, to_markdown, Summary};
+use super::{Outcome, RunRecord, Shard, Sweep, SweepError, MAX_RUNS, METRICS};
+use crate::outdir::{OutputDir, OutputManifest, Provenance};
 
 /// The files of an output folder (histograms only when plots are written).
 pub const OUTPUT_FILES: [&str; 6] = [
@@ -98,15 +100,37 @@ fn io_err(path: &Path, e: &dyn std::fmt::Display) -> String {
     format!("{}: {e}", path.display())
 }
 
-/// Writes `runs.csv`.
-///
-/// # Errors
-/// I/O errors, as text naming the path.
-pub fn write_runs_csv(path: &Path, m: &Manifest, records: &[RunRecord]) -> Result<(), String> {
-    let mut w = csv::Writer::from_path(path).map_err(|e| io_err(path, &e))?;
-    w.write_record(m.columns()).map_err(|e| io_err(path, &e))?;
-    let mut rec: Vec<String> = Vec::new();
-    for r in records {
+/// Writes `runs.csv` row by row.
+pub struct RunsWriter {
+    path: PathBuf,
+    w: csv::Writer<std::io::BufWriter<std::fs::File>>,
+    extra: usize,
+    rec: Vec<String>,
+}
+
+impl RunsWriter {
+    /// Creates `path` and writes the header of manifest `m`.
+    ///
+    /// # Errors
+    /// I/O errors, as text naming the path.
+    pub fn create(path: &Path, m: &Manifest) -> Result<Self, String> {
+        let f = std::fs::File::create(path).map_err(|e| io_err(path, &e))?;
+        let mut w = csv::Writer::from_writer(std::io::BufWriter::new(f));
+        w.write_record(m.columns()).map_err(|e| io_err(path, &e))?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            w,
+            extra: m.metrics.len() + m.claims.len() + 1,
+            rec: Vec::new(),
+        })
+    }
+
+    /// Writes one row.
+    ///
+    /// # Errors
+    /// I/O errors.
+    pub fn push(&mut self, r: &RunRecord) -> Result<(), String> {
+        let rec = &mut self.rec;
         rec.clear();
         rec.push(r.index.to_string());
         rec.push(r.seed.to_string());
@@ -119,44 +143,103 @@ pub fn write_runs_csv(path: &Path, m: &Manifest, records: &[RunRecord]) -> Resul
                 rec.push(String::new());
             }
             Outcome::Failed(e) => {
-                rec.extend((0..m.metrics.len() + m.claims.len() + 1).map(|_| String::new()));
+                rec.extend((0..self.extra).map(|_| String::new()));
                 rec.push(e.replace(['\n', '\r'], " "));
             }
         }
-        w.write_record(&rec).map_err(|e| io_err(path, &e))?;
+        self.w
+            .write_record(&*rec)
+            .map_err(|e| io_err(&self.path, &e))
     }
-    w.flush().map_err(|e| io_err(path, &e))
+
+    /// Flushes the file.
+    ///
+    /// # Errors
+    /// I/O errors.
+    pub fn finish(mut self) -> Result<(), String> {
+        self.w.flush().map_err(|e| io_err(&self.path, &e))
+    }
 }
 
-/// Reads `runs.csv` written for manifest `m`.
+/// Writes `runs.csv`.
 ///
 /// # Errors
-/// I/O errors, a header that does not match the manifest, or a malformed cell, naming the
-/// path, line and column.
-pub fn read_runs_csv(path: &Path, m: &Manifest) -> Result<Vec<RunRecord>, String> {
-    let mut r = csv::Reader::from_path(path).map_err(|e| io_err(path, &e))?;
-    let header: Vec<String> = r
-        .headers()
-        .map_err(|e| io_err(path, &e))?
-        .iter()
-        .map(str::to_string)
-        .collect();
-    let cols = m.columns();
-    if header != cols {
-        return Err(format!(
-            "{}: the header does not match sweep.json (expected {} columns: {})",
-            path.display(),
-            cols.len(),
-            cols.join(",")
-        ));
+/// I/O errors, as text naming the path.
+pub fn write_runs_csv(path: &Path, m: &Manifest, records: &[RunRecord]) -> Result<(), String> {
+    let mut w = RunsWriter::create(path, m)?;
+    for r in records {
+        w.push(r)?;
     }
-    let nf = m.fields.len();
-    let nm = m.metrics.len();
-    let nc = m.claims.len();
-    let mut out = Vec::new();
-    for (i, rec) in r.records().enumerate() {
-        let rec = rec.map_err(|e| io_err(path, &e))?;
-        let line = i + 2;
+    w.finish()
+}
+
+/// Reads `runs.csv` row by row.
+pub struct RunsReader {
+    path: PathBuf,
+    r: csv::Reader<std::fs::File>,
+    cols: Vec<String>,
+    nf: usize,
+    nm: usize,
+    nc: usize,
+    line: usize,
+    rec: csv::StringRecord,
+}
+
+impl RunsReader {
+    /// Opens `path` and checks its header against manifest `m`.
+    ///
+    /// # Errors
+    /// I/O errors or a header that does not match, naming the path.
+    pub fn open(path: &Path, m: &Manifest) -> Result<Self, String> {
+        let mut r = csv::Reader::from_path(path).map_err(|e| io_err(path, &e))?;
+        let header: Vec<String> = r
+            .headers()
+            .map_err(|e| io_err(path, &e))?
+            .iter()
+            .map(str::to_string)
+            .collect();
+        let cols = m.columns();
+        if header != cols {
+            return Err(format!(
+                "{}: the header does not match sweep.json (expected {} columns: {})",
+                path.display(),
+                cols.len(),
+                cols.join(",")
+            ));
+        }
+        Ok(Self {
+            path: path.to_path_buf(),
+            r,
+            cols,
+            nf: m.fields.len(),
+            nm: m.metrics.len(),
+            nc: m.claims.len(),
+            line: 1,
+            rec: csv::StringRecord::new(),
+        })
+    }
+
+    /// The line of the row last read (the header is line 1).
+    #[must_use]
+    pub fn line(&self) -> usize {
+        self.line
+    }
+
+    /// The next row, `None` at the end.
+    ///
+    /// # Errors
+    /// A malformed row, naming the path, line and column.
+    pub fn next_record(&mut self) -> Result<Option<RunRecord>, String> {
+        let more = self
+            .r
+            .read_record(&mut self.rec)
+            .map_err(|e| io_err(&self.path, &e))?;
+        if !more {
+            return Ok(None);
+        }
+        self.line += 1;
+        let (rec, cols, line, path) = (&self.rec, &self.cols, self.line, &self.path);
+        let (nf, nm, nc) = (self.nf, self.nm, self.nc);
         let cell = |j: usize| rec.get(j).unwrap_or("");
         let bad = |j: usize, what: &str| {
             format!(
@@ -187,19 +270,122 @@ pub fn read_runs_csv(path: &Path, m: &Manifest) -> Result<Vec<RunRecord>, String
         } else {
             Outcome::Failed(error.to_string())
         };
-        out.push(RunRecord {
+        Ok(Some(RunRecord {
             index,
             seed,
             values,
             outcome,
-        });
+        }))
+    }
+}
+
+/// Reads `runs.csv` written for manifest `m`.
+///
+/// # Errors
+/// I/O errors, a header that does not match the manifest, or a malformed cell, naming the
+/// path, line and column.
+pub fn read_runs_csv(path: &Path, m: &Manifest) -> Result<Vec<RunRecord>, String> {
+    let mut r = RunsReader::open(path, m)?;
+    let mut out = Vec::new();
+    while let Some(rec) = r.next_record()? {
+        out.push(rec);
     }
     Ok(out)
 }
 
-/// Writes every output file into `dir` (created if needed): `runs.csv`, `sweep.json`,
-/// `summary.json`, `summary.md`, and with `plots` `histograms.png` and `.svg`. Records are
-/// written in index order.
+/// Writes a sweep's output files into a folder as the records arrive, in bounded memory:
+/// `runs.csv` row by row, the summary through a bounded [`SummaryBuilder`] (spilling into
+/// `<dir>/.spill/`), then `sweep.json`, `summary.json`, `summary.md` and the histograms.
+pub struct OutputWriter {
+    dir: PathBuf,
+    manifest: Manifest,
+    runs: RunsWriter,
+    summary: SummaryBuilder,
+    last: Option<usize>,
+}
+
+impl OutputWriter {
+    /// Starts writing into `dir` (which must exist).
+    ///
+    /// # Errors
+    /// I/O errors, as text naming the path.
+    pub fn create(dir: &Path, m: &Manifest) -> Result<Self, String> {
+        Self::with_budget(dir, m, DEFAULT_BUDGET)
+    }
+
+    /// [`OutputWriter::create`] holding at most `budget` summary values in memory.
+    ///
+    /// # Errors
+    /// I/O errors, as text naming the path.
+    pub fn with_budget(dir: &Path, m: &Manifest, budget: usize) -> Result<Self, String> {
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            manifest: m.clone(),
+            runs: RunsWriter::create(&dir.join("runs.csv"), m)?,
+            summary: SummaryBuilder::bounded(m, &dir.join(".spill"), budget),
+            last: None,
+        })
+    }
+
+    /// Values the summary holds in memory now.
+    #[must_use]
+    pub fn resident_values(&self) -> usize {
+        self.summary.resident_values()
+    }
+
+    /// Adds the next record; records must come in increasing index order.
+    ///
+    /// # Errors
+    /// An index out of order, or I/O errors.
+    pub fn push(&mut self, r: &RunRecord) -> Result<(), String> {
+        if self.last.is_some_and(|l| r.index <= l) {
+            return Err(format!(
+                "run {} arrives after run {}: records must come in index order",
+                r.index,
+                self.last.unwrap_or(0)
+            ));
+        }
+        self.last = Some(r.index);
+        self.runs.push(r)?;
+        self.summary.push(r)
+    }
+
+    /// Writes the remaining files; returns the summary and the files written.
+    ///
+    /// # Errors
+    /// I/O and rendering errors, as text naming the path.
+    pub fn finish(self, plots: bool) -> Result<(Summary, Vec<PathBuf>), String> {
+        let dir = &self.dir;
+        let m = &self.manifest;
+        self.runs.finish()?;
+        let mut files = vec![dir.join("runs.csv")];
+        let p = dir.join("sweep.json");
+        let text = serde_json::to_string_pretty(m).map_err(|e| io_err(&p, &e))?;
+        std::fs::write(&p, text + "\n").map_err(|e| io_err(&p, &e))?;
+        files.push(p);
+        let built = self.summary.finish()?;
+        let sm = built.summary;
+        let p = dir.join("summary.json");
+        let text = serde_json::to_string_pretty(&sm).map_err(|e| io_err(&p, &e))?;
+        std::fs::write(&p, text + "\n").map_err(|e| io_err(&p, &e))?;
+        files.push(p);
+        let p = dir.join("summary.md");
+        std::fs::write(&p, to_markdown(&sm)).map_err(|e| io_err(&p, &e))?;
+        files.push(p);
+        if plots {
+            files.extend(
+                render_summary_histograms(&sm, &built.histograms, dir)
+                    .map_err(|e| e.to_string())?,
+            );
+        }
+        Ok((sm, files))
+    }
+}
+
+/// Writes every output file of `records` into the output folder `dir`, atomically (an
+/// [`OutputDir`]: written aside, renamed into place with `manifest.json`): `runs.csv`,
+/// `sweep.json`, `summary.json`, `summary.md`, and with `plots` `histograms.png` and `.svg`.
+/// Records are written in index order. Returns the paths in `dir`.
 ///
 /// # Errors
 /// I/O and rendering errors, as text naming the path.
@@ -209,28 +395,23 @@ pub fn write_outputs(
     records: &[RunRecord],
     plots: bool,
 ) -> Result<(Summary, Vec<PathBuf>), String> {
-    std::fs::create_dir_all(dir).map_err(|e| io_err(dir, &e))?;
-    let mut recs = records.to_vec();
+    let od = OutputDir::begin(dir).map_err(|e| e.to_string())?;
+    let mut recs: Vec<&RunRecord> = records.iter().collect();
     recs.sort_by_key(|r| r.index);
-    let mut files = Vec::new();
-    let p = dir.join("runs.csv");
-    write_runs_csv(&p, m, &recs)?;
-    files.push(p);
-    let p = dir.join("sweep.json");
-    let text = serde_json::to_string_pretty(m).map_err(|e| io_err(&p, &e))?;
-    std::fs::write(&p, text + "\n").map_err(|e| io_err(&p, &e))?;
-    files.push(p);
-    let sm = summarize(m, &recs);
-    let p = dir.join("summary.json");
-    let text = serde_json::to_string_pretty(&sm).map_err(|e| io_err(&p, &e))?;
-    std::fs::write(&p, text + "\n").map_err(|e| io_err(&p, &e))?;
-    files.push(p);
-    let p = dir.join("summary.md");
-    std::fs::write(&p, to_markdown(&sm)).map_err(|e| io_err(&p, &e))?;
-    files.push(p);
-    if plots {
-        files.extend(histograms(&sm, m, &recs, dir).map_err(|e| e.to_string())?);
+    let mut w = OutputWriter::create(od.path(), m)?;
+    for r in recs {
+        w.push(r)?;
     }
+    let (sm, files) = w.finish(plots)?;
+    od.commit(&Provenance {
+        command: "sweep".into(),
+        ..Provenance::default()
+    })
+    .map_err(|e| e.to_string())?;
+    let files = files
+        .iter()
+        .filter_map(|p| p.file_name().map(|n| dir.join(n)))
+        .collect();
     Ok((sm, files))
 }
 
@@ -242,12 +423,87 @@ fn folder_err(dir: &Path, message: impl Into<String>) -> SweepError {
     }
 }
 
-/// Reads the manifest and the runs of an output folder.
+/// Largest `sweep.json` read (bytes).
+const MAX_MANIFEST_BYTES: u64 = 1 << 24;
+
+/// Most varied fields or claims a manifest may list.
+const MAX_COLUMNS: usize = 10_000;
+
+impl Manifest {
+    /// Checks every field against its bounds and the others, before anything is allocated from
+    /// it: `runs` in 1..=[`MAX_RUNS`], a shard with 1 ≤ K ≤ N ≤ [`MAX_RUNS`], field and claim
+    /// lists of at most 10,000 distinct names, the metrics of this dzctl.
+    ///
+    /// # Errors
+    /// The field and the value, as `sweep.json: <field>: …`.
+    pub fn validate(&self) -> Result<(), String> {
+        let bad = |field: &str, msg: String| Err(format!("sweep.json: {field}: {msg}"));
+        if self.runs == 0 || self.runs as u64 > MAX_RUNS {
+            return bad("runs", format!("{} is outside 1..={MAX_RUNS}", self.runs));
+        }
+        if let Some(s) = self.shard {
+            if s.n == 0 || s.n as u64 > MAX_RUNS {
+                return bad("shard.n", format!("{} is outside 1..={MAX_RUNS}", s.n));
+            }
+            if s.k == 0 || s.k > s.n {
+                return bad(
+                    "shard.k",
+                    format!("{} is outside 1..={} (shard.n)", s.k, s.n),
+                );
+            }
+        }
+        for (what, list) in [("fields", &self.fields), ("claims", &self.claims)] {
+            if list.len() > MAX_COLUMNS {
+                return bad(
+                    what,
+                    format!("{} entries, at most {MAX_COLUMNS}", list.len()),
+                );
+            }
+            let mut seen = std::collections::BTreeSet::new();
+            for f in list {
+                if f.is_empty() || f.len() > 200 || f.chars().any(char::is_control) {
+                    return bad(what, format!("`{f}` is not a column name"));
+                }
+                if !seen.insert(f) {
+                    return bad(what, format!("`{f}` appears twice"));
+                }
+            }
+        }
+        let ours: Vec<&str> = METRICS.iter().map(|d| d.name).collect();
+        if self.metrics != ours {
+            return bad(
+                "metrics",
+                format!(
+                    "{:?} are not the metrics of this dzctl ({})",
+                    self.metrics,
+                    ours.join(", ")
+                ),
+            );
+        }
+        Ok(())
+    }
+}
+
+/// Reads and validates the manifest of an output folder (and its `manifest.json`, which must
+/// say complete and match the files' sizes).
 ///
 /// # Errors
-/// A missing or malformed `sweep.json` or `runs.csv`.
-pub fn read_output(dir: &Path) -> Result<(Manifest, Vec<RunRecord>), SweepError> {
+/// A missing, oversized, malformed or out-of-bounds `sweep.json`, or an incomplete folder.
+pub fn read_manifest(dir: &Path) -> Result<Manifest, SweepError> {
+    OutputManifest::verify(dir).map_err(|e| folder_err(dir, e))?;
     let mp = dir.join("sweep.json");
+    let size = std::fs::metadata(&mp).map(|m| m.len()).map_err(|e| {
+        folder_err(
+            dir,
+            format!("cannot read sweep.json ({e}); is this a sweep output folder?"),
+        )
+    })?;
+    if size > MAX_MANIFEST_BYTES {
+        return Err(folder_err(
+            dir,
+            format!("sweep.json has {size} bytes, at most {MAX_MANIFEST_BYTES}"),
+        ));
+    }
     let text = std::fs::read_to_string(&mp).map_err(|e| {
         folder_err(
             dir,
@@ -265,26 +521,61 @@ pub fn read_output(dir: &Path) -> Result<(Manifest, Vec<RunRecord>), SweepError>
             ),
         ));
     }
+    m.validate().map_err(|e| folder_err(dir, e))?;
+    Ok(m)
+}
+
+/// Reads the manifest and the runs of an output folder.
+///
+/// # Errors
+/// A missing or malformed `sweep.json` or `runs.csv`.
+pub fn read_output(dir: &Path) -> Result<(Manifest, Vec<RunRecord>), SweepError> {
+    let m = read_manifest(dir)?;
     let recs = read_runs_csv(&dir.join("runs.csv"), &m).map_err(|e| folder_err(dir, e))?;
     Ok((m, recs))
 }
 
-fn list(v: &[usize]) -> String {
+fn list(v: &[usize], total: usize) -> String {
     let shown: Vec<String> = v.iter().take(10).map(ToString::to_string).collect();
-    if v.len() > 10 {
-        format!("{}, … ({} in all)", shown.join(", "), v.len())
+    if total > shown.len() {
+        format!("{}, … ({total} in all)", shown.join(", "))
     } else {
         shown.join(", ")
     }
 }
 
-/// Merges shard output folders into the records of the whole sweep. The shards must come from
-/// the same sweep (fingerprint, seed, runs, columns, version), use the same N, and be disjoint
-/// and complete; each must hold exactly its runs.
+/// Why streaming a merge stopped.
+#[derive(Debug)]
+pub enum MergeFailure {
+    /// A shard folder is invalid (exit code 2).
+    Input(SweepError),
+    /// The records could not be written (exit code 1).
+    Output(String),
+}
+
+impl std::fmt::Display for MergeFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            MergeFailure::Input(e) => write!(f, "{e}"),
+            MergeFailure::Output(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+/// Shard folders checked against each other, ready to be streamed in index order.
+pub struct MergePlan {
+    manifest: Manifest,
+    /// By shard K − 1: the folder and its manifest.
+    shards: Vec<(PathBuf, Manifest)>,
+}
+
+/// Checks shard output folders for a merge: the same sweep (fingerprint, seed, runs,
+/// columns, version), the same N, disjoint and complete. Nothing is allocated from a
+/// manifest's numbers before they are validated.
 ///
 /// # Errors
 /// A [`SweepError`] naming the folder and what differs or is missing.
-pub fn merge(dirs: &[PathBuf]) -> Result<(Manifest, Vec<RunRecord>), SweepError> {
+pub fn merge_plan(dirs: &[PathBuf]) -> Result<MergePlan, SweepError> {
     let Some(first_dir) = dirs.first() else {
         return Err(folder_err(
             Path::new("sweep-merge"),
@@ -293,10 +584,10 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Manifest, Vec<RunRecord>), SweepError>
     };
     let mut parts = Vec::new();
     for d in dirs {
-        parts.push((d, read_output(d)?));
+        parts.push((d.clone(), read_manifest(d)?));
     }
-    let m0 = parts[0].1 .0.clone();
-    for (d, (m, _)) in &parts[1..] {
+    let m0 = parts[0].1.clone();
+    for (d, m) in &parts[1..] {
         let differs = |what: &str, a: &dyn std::fmt::Debug, b: &dyn std::fmt::Debug| {
             folder_err(
                 d,
@@ -332,8 +623,8 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Manifest, Vec<RunRecord>), SweepError>
     }
     let shard_of = |m: &Manifest| m.shard.unwrap_or(Shard { k: 1, n: 1 });
     let n = shard_of(&m0).n;
-    let mut by_k: BTreeMap<usize, &PathBuf> = BTreeMap::new();
-    for (d, (m, _)) in &parts {
+    let mut by_k: BTreeMap<usize, PathBuf> = BTreeMap::new();
+    for (d, m) in &parts {
         let s = shard_of(m);
         if s.n != n {
             return Err(folder_err(
@@ -346,74 +637,159 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Manifest, Vec<RunRecord>), SweepError>
                 ),
             ));
         }
-        if let Some(other) = by_k.insert(s.k, d) {
+        if let Some(other) = by_k.insert(s.k, d.clone()) {
             return Err(folder_err(
                 d,
                 format!("shard {s} is given twice (also {})", other.display()),
             ));
         }
     }
-    let missing: Vec<String> = (1..=n)
-        .filter(|k| !by_k.contains_key(k))
-        .map(|k| format!("{k}/{n}"))
-        .collect();
-    if !missing.is_empty() {
+    if by_k.len() < n {
+        // by_k has at most dirs.len() entries: this walks at most dirs.len() + 10 values of k.
+        let missing: Vec<String> = (1..=n)
+            .filter(|k| !by_k.contains_key(k))
+            .take(10)
+            .map(|k| format!("{k}/{n}"))
+            .collect();
+        let count = n - by_k.len();
+        let more = if count > missing.len() {
+            format!(", … ({count} in all)")
+        } else {
+            String::new()
+        };
         return Err(SweepError {
             file: None,
             field: String::new(),
             message: format!(
-                "incomplete sweep `{}`: missing shard{} {} (run `dzctl sweep <file> --shard K/N` \
-                 for each)",
+                "incomplete sweep `{}`: missing shard{} {}{more} (run `dzctl sweep <file> \
+                 --shard K/N` for each)",
                 m0.name,
-                if missing.len() > 1 { "s" } else { "" },
+                if count > 1 { "s" } else { "" },
                 missing.join(", ")
             ),
         });
     }
-    let mut all = Vec::with_capacity(m0.runs);
-    for (d, (m, recs)) in parts {
-        let s = shard_of(&m);
-        let expected: Vec<usize> = s.indices(m.runs).collect();
-        let mut got: Vec<usize> = recs.iter().map(|r| r.index).collect();
-        got.sort_unstable();
-        if got != expected {
-            let missing: Vec<usize> = expected
-                .iter()
-                .filter(|i| got.binary_search(i).is_err())
-                .copied()
-                .collect();
-            let extra: Vec<usize> = got
-                .iter()
-                .filter(|i| expected.binary_search(i).is_err())
-                .copied()
-                .collect();
-            let mut dup = got.clone();
-            dup.dedup();
-            let mut msg = format!(
-                "runs.csv of shard {s} holds {} rows, the shard has {} runs",
-                got.len(),
-                expected.len()
-            );
-            if !missing.is_empty() {
-                msg.push_str(&format!("; missing runs {}", list(&missing)));
-            }
-            if !extra.is_empty() {
-                msg.push_str(&format!("; runs {} do not belong to it", list(&extra)));
-            }
-            if dup.len() != got.len() {
-                msg.push_str("; some runs appear twice");
-            }
-            return Err(folder_err(d, msg));
-        }
-        all.extend(recs);
-    }
-    all.sort_by_key(|r| r.index);
-    Ok((
-        Manifest {
+    let mut shards: Vec<(PathBuf, Manifest)> = Vec::with_capacity(n);
+    let mut parts = parts;
+    parts.sort_by_key(|(_, m)| shard_of(m).k);
+    shards.extend(parts);
+    Ok(MergePlan {
+        manifest: Manifest {
             shard: None,
             sweep_file: m0.sweep_file.clone(),
             ..m0
         },
-        all,
-    ))
+        shards,
+    })
+}
+
+impl MergePlan {
+    /// The manifest of the merged sweep.
+    #[must_use]
+    pub fn manifest(&self) -> &Manifest {
+        &self.manifest
+    }
+
+    /// Streams the records of all shards in index order into `each` (one row of each shard
+    /// in memory at a time). Each shard's `runs.csv` must hold exactly its runs, in index
+    /// order, as `dzctl sweep` writes them.
+    ///
+    /// # Errors
+    /// [`MergeFailure::Input`] for a shard whose rows are missing, extra or out of order;
+    /// [`MergeFailure::Output`] for an error of `each`.
+    pub fn for_each(
+        &self,
+        each: &mut dyn FnMut(RunRecord) -> Result<(), String>,
+    ) -> Result<(), MergeFailure> {
+        let n = self.shards.len();
+        let runs = self.manifest.runs;
+        let mut readers = Vec::with_capacity(n);
+        for (d, m) in &self.shards {
+            let r = RunsReader::open(&d.join("runs.csv"), m)
+                .map_err(|e| MergeFailure::Input(folder_err(d, e)))?;
+            readers.push(r);
+        }
+        let shard_name = |k: usize| Shard { k: k + 1, n };
+        let missing_from = |k: usize, i: usize| {
+            let miss: Vec<usize> = (i..runs).step_by(n).take(10).collect();
+            let total = (runs - i).div_ceil(n);
+            let expected = Shard { k: k + 1, n }.indices(runs).count();
+            MergeFailure::Input(folder_err(
+                &self.shards[k].0,
+                format!(
+                    "runs.csv of shard {} holds {} rows, the shard has {expected} runs; missing \
+                     runs {}",
+                    shard_name(k),
+                    expected - total,
+                    list(&miss, total)
+                ),
+            ))
+        };
+        for i in 0..runs {
+            let k = i % n;
+            let r = &mut readers[k];
+            let rec = r
+                .next_record()
+                .map_err(|e| MergeFailure::Input(folder_err(&self.shards[k].0, e)))?;
+            let Some(rec) = rec else {
+                return Err(missing_from(k, i));
+            };
+            if rec.index != i {
+                let what = if rec.index < i || rec.index % n != k {
+                    "which is out of order or does not belong to it"
+                } else {
+                    "so earlier runs are missing"
+                };
+                return Err(MergeFailure::Input(folder_err(
+                    &self.shards[k].0,
+                    format!(
+                        "runs.csv of shard {}, line {}: run {}, expected run {i} ({what}; rows \
+                         must be the shard's runs in index order)",
+                        shard_name(k),
+                        r.line(),
+                        rec.index
+                    ),
+                )));
+            }
+            each(rec).map_err(MergeFailure::Output)?;
+        }
+        for (k, r) in readers.iter_mut().enumerate() {
+            match r.next_record() {
+                Ok(None) => {}
+                Ok(Some(extra)) => {
+                    return Err(MergeFailure::Input(folder_err(
+                        &self.shards[k].0,
+                        format!(
+                            "runs.csv of shard {}, line {}: run {} does not belong to it (the \
+                             shard's runs are done)",
+                            shard_name(k),
+                            r.line(),
+                            extra.index
+                        ),
+                    )))
+                }
+                Err(e) => return Err(MergeFailure::Input(folder_err(&self.shards[k].0, e))),
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Merges shard output folders into the records of the whole sweep (in memory; the CLI streams
+/// with [`merge_plan`] and [`MergePlan::for_each`] instead).
+///
+/// # Errors
+/// A [`SweepError`] naming the folder and what differs or is missing.
+pub fn merge(dirs: &[PathBuf]) -> Result<(Manifest, Vec<RunRecord>), SweepError> {
+    let plan = merge_plan(dirs)?;
+    let mut all = Vec::new();
+    plan.for_each(&mut |r| {
+        all.push(r);
+        Ok(())
+    })
+    .map_err(|e| match e {
+        MergeFailure::Input(e) => e,
+        MergeFailure::Output(m) => folder_err(Path::new("sweep-merge"), m),
+    })?;
+    Ok((plan.manifest, all))
 }
