@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use dzctl_sim::sweep::{
     execute, merge, read_output, write_outputs, write_runs_csv, ExecOptions, Manifest, Outcome,
-    RunRecord, Shard, Sweep,
+    OutputWriter, RunRecord, Shard, Sweep, METRICS,
 };
 
 fn scenario(name: &str) -> String {
@@ -179,7 +179,21 @@ fn merged_shards_give_exactly_the_unsharded_summary() {
     let csv = shard_dirs[0].join("runs.csv");
     let text_csv = std::fs::read_to_string(&csv).unwrap();
     let cut: Vec<&str> = text_csv.lines().collect();
-    std::fs::write(&csv, cut[..cut.len() - 1].join("\n") + "\n").unwrap();
+    let short = cut[..cut.len() - 1].join("\n") + "\n";
+    std::fs::write(&csv, &short).unwrap();
+    // manifest.json records the size: the truncation is seen before the rows are read
+    let e = merge(&shard_dirs).unwrap_err().to_string();
+    assert!(e.contains("runs.csv has") && e.contains("truncated"), "{e}");
+    // with the size forged too, the missing row is named
+    let mp = shard_dirs[0].join("manifest.json");
+    let mut mj: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&mp).unwrap()).unwrap();
+    for f in mj["files"].as_array_mut().unwrap() {
+        if f["path"] == "runs.csv" {
+            f["bytes"] = serde_json::json!(short.len());
+        }
+    }
+    std::fs::write(&mp, mj.to_string()).unwrap();
     let e = merge(&shard_dirs).unwrap_err().to_string();
     assert!(e.contains("missing runs"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
@@ -484,6 +498,144 @@ fn kept_traces_are_written() {
             dzctl_sim::record::Trace::read_csv(&traces.join(format!("run-{i:06}.csv"))).unwrap();
         // 3 min at 0.05 min: 61 rows
         assert_eq!(t.len(), 61);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn set_errors_name_the_override_that_breaks_the_scenario() {
+    let dir = temp_dir("set-blame");
+    let base = quick_header(2, 1);
+    // a wrong type in the second override of several
+    let e = load_text(
+        &dir,
+        "t.toml",
+        &base.replace("simulation.horizon = 3.0", "simulation.horizon = \"abc\""),
+    )
+    .unwrap_err();
+    assert!(e.contains(": set.simulation.horizon: "), "{e}");
+    // a table replaced by a number
+    let e = load_text(&dir, "t.toml", &format!("{base}observer = 5\n")).unwrap_err();
+    assert!(e.contains(": set.observer: "), "{e}");
+    // an override that breaks another field's rule: blamed, not the generic `set`
+    let e = load_text(
+        &dir,
+        "t.toml",
+        &base.replace("simulation.horizon = 3.0", "simulation.horizon = 1.0"),
+    )
+    .unwrap_err();
+    assert!(e.contains(": set.simulation.horizon: "), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A deterministic stand-in for run records (no simulation), with ties, non-finite values and
+/// failures.
+fn synthetic(sw: &Sweep, n: usize) -> Vec<RunRecord> {
+    let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut next = move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        x
+    };
+    let nf = sw.vary.len();
+    let nc = sw.claim_ids.len();
+    (0..n)
+        .map(|i| {
+            let values = (0..nf).map(|_| (next() % 1000) as f64 / 7.0).collect();
+            let outcome = if next() % 17 == 0 {
+                Outcome::Failed(format!("synthetic failure {i}"))
+            } else {
+                let metrics = (0..METRICS.len())
+                    .map(|j| match next() % 101 {
+                        0 => f64::NAN,
+                        1 => f64::INFINITY,
+                        r if j == 0 => (r % 5) as f64, // many ties
+                        _ => (next() as f64 / u64::MAX as f64 - 0.5) * 1e3,
+                    })
+                    .collect();
+                let holds = (0..nc).map(|_| next() % 3 != 0).collect();
+                Outcome::Ok { metrics, holds }
+            };
+            RunRecord {
+                index: i,
+                seed: next(),
+                values,
+                outcome,
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn streamed_summary_equals_the_in_memory_one_in_bounded_memory() {
+    let dir = temp_dir("bounded");
+    let text = format!(
+        "{}[[vary]]\nfield = \"plant.a_cbi\"\ndist = \"uniform\"\nlow = 0.0\nhigh = 0.1\n",
+        quick_header(20_000, 3)
+    );
+    let sw = sweep(&dir, "b.toml", &text);
+    let m = Manifest::new(&sw, None);
+    let recs = synthetic(&sw, 20_000);
+    // in memory (the budget is far above 12 columns x 20,000 values)
+    let whole = dir.join("whole");
+    write_outputs(&whole, &m, &recs, true).unwrap();
+    // 96 values for 12 columns: every column spills 8-value segments (~2,300 of them)
+    let small = dir.join("small");
+    std::fs::create_dir_all(&small).unwrap();
+    let mut w = OutputWriter::with_budget(&small, &m, 96).unwrap();
+    let mut peak = 0;
+    for r in &recs {
+        w.push(r).unwrap();
+        peak = peak.max(w.resident_values());
+    }
+    assert!(peak <= 96, "{peak} values held for a budget of 96");
+    w.finish(true).unwrap();
+    for f in [
+        "runs.csv",
+        "summary.json",
+        "summary.md",
+        "sweep.json",
+        "histograms.svg",
+    ] {
+        assert_eq!(
+            std::fs::read(whole.join(f)).unwrap(),
+            std::fs::read(small.join(f)).unwrap(),
+            "{f} depends on the memory budget"
+        );
+    }
+    assert!(!small.join(".spill").exists(), "spill files left behind");
+    // out of order is refused
+    let mut w = OutputWriter::create(&dir.join("order"), &m);
+    if let Ok(w) = w.as_mut() {
+        w.push(&recs[1]).unwrap();
+        assert!(w.push(&recs[0]).unwrap_err().contains("index order"));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_shipped_noise_grid_gives_the_same_files_at_any_memory_budget() {
+    let dir = temp_dir("shipped");
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../sweeps/paper-case2-noise-grid.toml");
+    let sw = Sweep::load(&p).unwrap();
+    let m = Manifest::new(&sw, None);
+    let recs = run_on(&sw, 2, None);
+    let whole = dir.join("whole");
+    write_outputs(&whole, &m, &recs, true).unwrap();
+    let small = dir.join("small");
+    std::fs::create_dir_all(&small).unwrap();
+    let mut w = OutputWriter::with_budget(&small, &m, 26).unwrap();
+    for r in &recs {
+        w.push(r).unwrap();
+    }
+    w.finish(true).unwrap();
+    for f in ["runs.csv", "summary.json", "summary.md", "histograms.svg"] {
+        assert_eq!(
+            std::fs::read(whole.join(f)).unwrap(),
+            std::fs::read(small.join(f)).unwrap(),
+            "{f}"
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -383,7 +383,9 @@ impl Sweep {
                      remove it",
                 ));
             }
-            path::check(&base_value, &fp, v, false).map_err(|m| err(&who, m))?;
+            // checked against the base alone, so that an earlier override cannot make this one
+            // look wrong
+            path::check(&base_before, &fp, v, false).map_err(|m| err(&who, m))?;
             path::set(&mut base_value, &fp, v.clone()).map_err(|m| err(&who, m))?;
             fixed_paths.insert(p.clone());
             parsed.push((p.clone(), fp, v.clone()));

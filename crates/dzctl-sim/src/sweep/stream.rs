@@ -364,7 +364,7 @@ impl SummaryBuilder {
 
     fn build(manifest: &Manifest, spill_dir: Option<PathBuf>, budget: usize) -> Self {
         let ncol = (manifest.fields.len() + manifest.metrics.len()).max(1);
-        let cap = (budget / ncol).max(16);
+        let cap = (budget / ncol).max(1);
         let col = |kind: &str, j: usize| {
             Column::new(
                 cap,
