@@ -34,7 +34,25 @@ fn case2(horizon: f64, name: &str) -> String {
     assert!(text.contains("horizon = 12.0") && text.contains("name = \"paper-case2\""));
     text.replace("horizon = 12.0", &format!("horizon = {horizon:?}"))
         .replace("output_dt = 0.001", "output_dt = 0.01")
-        .replace("name = \"paper-case2\"", &format!("name = {name:?}"))
+        .replace(
+            "name = \"paper-case2\"",
+            &format!("name = {}", toml_string(name)),
+        )
+}
+
+/// `s` as a TOML basic string.
+fn toml_string(s: &str) -> String {
+    let mut t = String::from("\"");
+    for c in s.chars() {
+        match c {
+            '"' => t.push_str("\\\""),
+            '\\' => t.push_str("\\\\"),
+            c if c.is_control() => t.push_str(&format!("\\u{:04X}", c as u32)),
+            c => t.push(c),
+        }
+    }
+    t.push('"');
+    t
 }
 
 fn stderr(o: &Output) -> String {
@@ -304,26 +322,39 @@ fn shard_manifests_with_absurd_numbers_are_refused_before_allocating() {
         assert!(o.status.success(), "{}", stderr(&o));
         shards.push(s);
     }
+    // (from, to, field, forge both shards: they must agree, or the merge sees the difference)
     let cases = [
-        ("\"runs\": 4", "\"runs\": 1000000000000", "runs"),
-        ("\"n\": 2", "\"n\": 1000000000000", "shard.n"),
-        ("\"k\": 1", "\"k\": 7", "shard.k"),
+        ("\"runs\": 4", "\"runs\": 1000000000000", "runs", true),
+        ("\"n\": 2", "\"n\": 1000000000000", "shard.n", true),
+        ("\"k\": 1", "\"k\": 7", "shard.k", false),
     ];
-    for (from, to, field) in cases {
-        let bad = d.join(format!("bad-{field}"));
-        let _ = std::fs::remove_dir_all(&bad);
-        std::fs::create_dir_all(&bad).unwrap();
-        for e in std::fs::read_dir(&shards[0]).unwrap() {
-            let e = e.unwrap();
-            if e.path().is_file() {
-                std::fs::copy(e.path(), bad.join(e.file_name())).unwrap();
+    for (from, to, field, both) in cases {
+        let mut bad = Vec::new();
+        for (j, src) in shards.iter().enumerate() {
+            let b = d.join(format!("bad-{field}-{j}"));
+            let _ = std::fs::remove_dir_all(&b);
+            std::fs::create_dir_all(&b).unwrap();
+            for e in std::fs::read_dir(src).unwrap() {
+                let e = e.unwrap();
+                if e.path().is_file() {
+                    std::fs::copy(e.path(), b.join(e.file_name())).unwrap();
+                }
             }
+            if j == 0 || both {
+                let from = if j == 1 {
+                    from.replace("\"k\": 1", "\"k\": 2")
+                } else {
+                    from.to_string()
+                };
+                forge(&b, &from, to);
+            }
+            bad.push(b);
         }
-        forge(&bad, from, to);
+        let bad0 = &bad[0];
         let child = dzctl()
             .arg("sweep-merge")
-            .arg(&bad)
-            .arg(&shards[1])
+            .arg(&bad[0])
+            .arg(&bad[1])
             .arg("--out")
             .arg(d.join("merged"))
             .stdout(Stdio::piped())
@@ -335,7 +366,7 @@ fn shard_manifests_with_absurd_numbers_are_refused_before_allocating() {
         assert_eq!(o.status.code(), Some(2), "{field}: {e}");
         assert!(e.lines().count() == 1, "{field}: {e}");
         assert!(
-            e.contains(&bad.display().to_string()) && e.contains(&format!("sweep.json: {field}")),
+            e.contains(&bad0.display().to_string()) && e.contains(&format!("sweep.json: {field}")),
             "{field}: {e}"
         );
         assert!(!d.join("merged").exists());

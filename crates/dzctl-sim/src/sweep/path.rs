@@ -241,8 +241,8 @@ pub(crate) fn check(
     }
 }
 
-/// Flattens a table of overrides (`[set]`) into leaf paths: tables are walked, everything else
-/// (numbers, strings, arrays, booleans) is a leaf.
+/// Flattens a table of overrides (`[set]`) into leaf paths: non-empty tables are walked,
+/// everything else (numbers, strings, arrays, booleans, empty tables) is a leaf.
 pub(crate) fn leaves(prefix: &str, t: &toml::Table, out: &mut Vec<(String, Value)>) {
     for (k, v) in t {
         let p = if prefix.is_empty() {
@@ -251,7 +251,9 @@ pub(crate) fn leaves(prefix: &str, t: &toml::Table, out: &mut Vec<(String, Value
             format!("{prefix}.{k}")
         };
         match v {
-            Value::Table(inner) => leaves(&p, inner, out),
+            // an empty table sets nothing: it is a leaf, so that it is checked (and refused
+            // where the field is not a table) instead of silently dropped
+            Value::Table(inner) if !inner.is_empty() => leaves(&p, inner, out),
             _ => out.push((p, v.clone())),
         }
     }
