@@ -222,7 +222,7 @@ fn for_each_value(row: &Row<'_>, mut f: impl FnMut(f64)) {
 
 impl Sink for Trace {
     fn record(&mut self, row: &Row<'_>) {
-        let keep = self.seen % self.every == 0;
+        let keep = self.seen.is_multiple_of(self.every);
         self.seen += 1;
         if !keep {
             return;

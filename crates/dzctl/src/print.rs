@@ -36,13 +36,11 @@ pub fn err(args: fmt::Arguments<'_>) {
 }
 
 /// `println!` that does not panic on a closed stdout.
-
 macro_rules! outln {
     ($($t:tt)*) => { $crate::print::out(format_args!($($t)*)) };
 }
 
 /// `eprintln!` that does not panic on a closed stderr.
-
 macro_rules! errln {
     ($($t:tt)*) => { $crate::print::err(format_args!($($t)*)) };
 }

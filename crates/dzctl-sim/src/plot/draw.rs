@@ -274,7 +274,7 @@ impl Histogram {
     /// The counts of [`Histogram::values`] in the bins that are drawn.
     ///
     /// # Errors
-    /// [`PlotError::Unrepresentable`]-style errors when the data range cannot be drawn.
+    /// [`PlotError::Render`] when the data range cannot be drawn.
     pub fn binned(&self) -> Result<BinnedHistogram, PlotError> {
         let finite: Vec<f64> = self
             .values

@@ -443,7 +443,7 @@ impl Sweep {
         }
 
         let lists = list_layout(&vary, raw.grid)?;
-        if runs % lists.period != 0 {
+        if !runs.is_multiple_of(lists.period) {
             return Err(err(
                 "runs",
                 format!(

@@ -582,7 +582,7 @@ pub fn merge_plan(dirs: &[PathBuf]) -> Result<MergePlan, SweepError> {
             "no shard folders given",
         ));
     };
-    let mut parts = Vec::new();
+    let mut parts: Vec<(PathBuf, Manifest)> = Vec::new();
     for d in dirs {
         parts.push((d.clone(), read_manifest(d)?));
     }
@@ -669,10 +669,8 @@ pub fn merge_plan(dirs: &[PathBuf]) -> Result<MergePlan, SweepError> {
             ),
         });
     }
-    let mut shards: Vec<(PathBuf, Manifest)> = Vec::with_capacity(n);
-    let mut parts = parts;
-    parts.sort_by_key(|(_, m)| shard_of(m).k);
-    shards.extend(parts);
+    let mut shards = parts;
+    shards.sort_by_key(|(_, m)| shard_of(m).k);
     Ok(MergePlan {
         manifest: Manifest {
             shard: None,
