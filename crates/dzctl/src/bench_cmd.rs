@@ -121,7 +121,7 @@ fn median(sorted: &[f64]) -> f64 {
 
 fn time_one(path: &Path, a: &BenchArgs) -> Result<Timing, CliError> {
     let sc = crate::load(path)?;
-    let fail = |e: RunError| CliError::Run(format!("{}: {e}", sc.file.name));
+    let fail = |e: RunError| CliError::Run(format!("{}: {e}", path.display()));
     let mut summary = None;
     for _ in 0..a.warmup {
         summary = Some(a.sink.run(&sc).map_err(fail)?);
