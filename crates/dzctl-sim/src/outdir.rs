@@ -360,14 +360,23 @@ impl OutputDir {
         std::fs::create_dir_all(&parent).map_err(io(&parent))?;
         let lock_path = parent.join(format!(".{name}.lock"));
         let (lock, previous) = Self::lock(&lock_path, final_path)?;
-        if final_path.exists() {
-            if !final_path.is_dir() {
-                return Err(OutDirError::NotAnOutput {
-                    path: final_path.to_path_buf(),
-                    why: "is a file, not a folder".into(),
-                });
+        let usable = if final_path.exists() && !final_path.is_dir() {
+            Err(OutDirError::NotAnOutput {
+                path: final_path.to_path_buf(),
+                why: "is a file, not a folder".into(),
+            })
+        } else if final_path.exists() {
+            looks_like_output(final_path)
+        } else {
+            Ok(())
+        };
+        if let Err(e) = usable {
+            // Nothing was started: do not leave a lock file of ours beside someone's folder.
+            if previous.trim().is_empty() {
+                let _ = std::fs::remove_file(&lock_path);
             }
-            looks_like_output(final_path)?;
+            drop(lock);
+            return Err(e);
         }
         let started = SystemTime::now();
         let nanos = started
@@ -763,6 +772,10 @@ mod tests {
         assert!(matches!(e, OutDirError::NotAnOutput { .. }), "{e}");
         assert!(e.to_string().contains("thesis.tex"), "{e}");
         assert!(fin.join("thesis.tex").exists());
+        assert!(
+            !d.join(".home.lock").exists(),
+            "a lock file was left beside it"
+        );
         assert!(OutputDir::begin(&d.join("..")).is_err());
         // A legacy output (known names only) may be replaced.
         let legacy = d.join("legacy");

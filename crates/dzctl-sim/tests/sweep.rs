@@ -606,11 +606,10 @@ fn streamed_summary_equals_the_in_memory_one_in_bounded_memory() {
     }
     assert!(!small.join(".spill").exists(), "spill files left behind");
     // out of order is refused
-    let mut w = OutputWriter::create(&dir.join("order"), &m);
-    if let Ok(w) = w.as_mut() {
-        w.push(&recs[1]).unwrap();
-        assert!(w.push(&recs[0]).unwrap_err().contains("index order"));
-    }
+    std::fs::create_dir_all(dir.join("order")).unwrap();
+    let mut w = OutputWriter::create(&dir.join("order"), &m).unwrap();
+    w.push(&recs[1]).unwrap();
+    assert!(w.push(&recs[0]).unwrap_err().contains("index order"));
     let _ = std::fs::remove_dir_all(&dir);
 }
 

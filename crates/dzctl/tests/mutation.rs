@@ -154,6 +154,7 @@ enum Class {
     OtherExit,
     MultiLineError,
     CompleteLookingOnFailure,
+    OkWithoutCompleteOutput,
 }
 
 impl Class {
@@ -220,7 +221,12 @@ fn classify(file: &Path, out: Option<&Path>, cmd: &mut Command, limit: Duration)
     let class = match o.status.code() {
         None => Class::Signal,
         Some(101) => Class::Panic,
-        Some(0) => Class::Ok,
+        Some(0) => match out {
+            Some(d) if dzctl_sim::outdir::OutputManifest::verify(d).is_err() => {
+                Class::OkWithoutCompleteOutput
+            }
+            _ => Class::Ok,
+        },
         Some(c @ (1 | 2)) => {
             if err_lines.len() != 1 || !first.starts_with("dzctl: error: ") {
                 Class::MultiLineError
