@@ -112,8 +112,14 @@ fn mutate(text: &str, rng: &mut Rng) -> (String, String) {
             (lines.join("\n") + "\n", format!("duplicate {key}"))
         }
         7 => {
-            lines.insert(pick, "unknown_key_xyz = 1.0".into());
-            (lines.join("\n") + "\n", format!("unknown key before {key}"))
+            // inside an inline table (a signal, `{ kind = "zero" }`) when the line has one
+            if let Some(close) = lines[pick].rfind('}') {
+                lines[pick].insert_str(close, ", unknown_key_xyz = 1.0 ");
+                (lines.join("\n") + "\n", format!("unknown key inside {key}"))
+            } else {
+                lines.insert(pick, "unknown_key_xyz = 1.0".into());
+                (lines.join("\n") + "\n", format!("unknown key before {key}"))
+            }
         }
         8 => {
             let mut cut = rng.below(text.len().max(1));
@@ -281,6 +287,10 @@ fn mutated_inputs_never_panic_or_leave_complete_looking_output() {
     let mut counts: BTreeMap<(String, Class), usize> = BTreeMap::new();
     let mut anomalies = Vec::new();
     let mut examples: BTreeMap<Class, String> = BTreeMap::new();
+    // reported for the scenario validation: a NaN or infinity that was accepted
+    let mut accepted_nonfinite = Vec::new();
+    // and an unknown key that was accepted (silently ignored)
+    let mut accepted_unknown = Vec::new();
     for i in 0..n {
         let (src, text) = &inputs[rng.below(inputs.len())];
         let (mutant, what) = mutate(text, &mut rng);
@@ -315,6 +325,12 @@ fn mutated_inputs_never_panic_or_leave_complete_looking_output() {
         examples
             .entry(o.class)
             .or_insert_with(|| format!("{src}: {what} → {}", o.detail));
+        if o.class == Class::Ok && what.starts_with("unknown key") {
+            accepted_unknown.push(format!("{src} [{mode}] {what}"));
+        }
+        if o.class == Class::Ok && (what.contains("nan") || what.contains("inf")) {
+            accepted_nonfinite.push(format!("{src} [{mode}] {what}"));
+        }
         if o.class.anomaly() {
             anomalies.push(format!(
                 "{src} [{mode}] {what}: {:?}: {}",
@@ -333,6 +349,24 @@ fn mutated_inputs_never_panic_or_leave_complete_looking_output() {
     table.push_str("\nfirst example of each outcome:\n\n");
     for (class, ex) in &examples {
         table.push_str(&format!("- {class:?}: {}\n", ex.replace('|', "\\|")));
+    }
+    accepted_nonfinite.sort();
+    accepted_nonfinite.dedup();
+    table.push_str(&format!(
+        "\nmutants with NaN or an infinity that exited 0 ({}):\n\n",
+        accepted_nonfinite.len()
+    ));
+    for a in &accepted_nonfinite {
+        table.push_str(&format!("- {a}\n"));
+    }
+    accepted_unknown.sort();
+    accepted_unknown.dedup();
+    table.push_str(&format!(
+        "\nmutants with an unknown key that exited 0 ({}):\n\n",
+        accepted_unknown.len()
+    ));
+    for a in &accepted_unknown {
+        table.push_str(&format!("- {a}\n"));
     }
     println!("{table}");
     if let Ok(p) = std::env::var("DZCTL_MUTATION_REPORT") {
