@@ -11,8 +11,10 @@ use super::summary::{render_summary_histograms, to_markdown, Summary};
 use super::{Outcome, RunRecord, Shard, Sweep, SweepError, MAX_RUNS, METRICS};
 use crate::outdir::{OutputDir, OutputManifest, Provenance};
 
-/// The files of an output folder (histograms only when plots are written).
-pub const OUTPUT_FILES: [&str; 6] = [
+/// The files of an output folder (histograms only when plots are written; `manifest.json` is
+/// written last, by [`OutputDir::commit`]).
+pub const OUTPUT_FILES: [&str; 7] = [
+    "manifest.json",
     "runs.csv",
     "sweep.json",
     "summary.json",
