@@ -372,3 +372,60 @@ fn shard_manifests_with_absurd_numbers_are_refused_before_allocating() {
         assert!(!d.join("merged").exists());
     }
 }
+
+#[test]
+fn two_runs_into_one_folder_at_once_one_wins_whole() {
+    let d = tmp("race");
+    let out = d.join("out");
+    let files: Vec<PathBuf> = ["a", "b"]
+        .iter()
+        .map(|n| {
+            let f = d.join(format!("{n}.toml"));
+            std::fs::write(&f, case2(600.0, n)).unwrap();
+            f
+        })
+        .collect();
+    let children: Vec<_> = files
+        .iter()
+        .map(|f| {
+            dzctl()
+                .arg("run")
+                .arg(f)
+                .arg("--out")
+                .arg(&out)
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    let outs: Vec<Output> = children
+        .into_iter()
+        .map(|c| wait_bounded(c, Duration::from_secs(300), "race"))
+        .collect();
+    let won: Vec<usize> = (0..2).filter(|&i| outs[i].status.success()).collect();
+    assert_eq!(
+        won.len(),
+        1,
+        "exactly one run must win: {} / {}",
+        stderr(&outs[0]),
+        stderr(&outs[1])
+    );
+    let lost = 1 - won[0];
+    assert_eq!(outs[lost].status.code(), Some(1));
+    assert!(
+        stderr(&outs[lost]).contains("another dzctl is writing"),
+        "{}",
+        stderr(&outs[lost])
+    );
+    // the folder is the winner's, whole: its manifest hashes the winner's file, its claims name
+    // the winner's scenario
+    let m = dzctl_sim::outdir::OutputManifest::verify(&out).unwrap();
+    assert_eq!(
+        m.inputs[0].sha256,
+        dzctl_sim::outdir::sha256_hex(&std::fs::read(&files[won[0]]).unwrap())
+    );
+    let claims: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("claims.json")).unwrap()).unwrap();
+    assert_eq!(claims["scenario"], ["a", "b"][won[0]]);
+}
