@@ -161,6 +161,7 @@ enum Class {
     MultiLineError,
     CompleteLookingOnFailure,
     OkWithoutCompleteOutput,
+    WroteOutsideOut,
 }
 
 impl Class {
@@ -307,20 +308,41 @@ fn mutated_inputs_never_panic_or_leave_complete_looking_output() {
         } else {
             "check"
         };
+        // half of the runs without --out, from a fresh folder: the name decides the folder
+        let no_out = mode == "run" && rng.below(2) == 0;
+        let cage = work.join(format!("cage-{i}"));
+        let cwd = cage.join("cwd");
+        std::fs::create_dir_all(&cwd).unwrap();
         let mut cmd = Command::new(bin());
-        cmd.current_dir(&work).arg(mode).arg(&file);
-        if mode != "check" {
+        cmd.current_dir(if no_out { &cwd } else { &work })
+            .arg(mode)
+            .arg(&file);
+        if mode != "check" && !no_out {
             cmd.arg("--out").arg(&out);
         }
         if mode == "sweep" {
             cmd.args(["--no-plots", "-j", "1"]);
         }
-        let o = classify(
-            &file,
-            (mode != "check").then_some(out.as_path()),
-            &mut cmd,
-            limit,
-        );
+        let checked_out = (mode != "check" && !no_out).then_some(out.as_path());
+        let mut o = classify(&file, checked_out, &mut cmd, limit);
+        let names = |d: &Path| -> Vec<String> {
+            std::fs::read_dir(d)
+                .map(|r| {
+                    r.filter_map(Result::ok)
+                        .map(|e| e.file_name().to_string_lossy().into_owned())
+                        .collect()
+                })
+                .unwrap_or_default()
+        };
+        let outside = names(&cage) != ["cwd"] || names(&cwd).iter().any(|n| n != "out");
+        if outside && !o.class.anomaly() {
+            o = Outcome {
+                class: Class::WroteOutsideOut,
+                detail: format!("{:?} / {:?}", names(&cage), names(&cwd)),
+            };
+        }
+        let _ = std::fs::remove_dir_all(&cage);
+        let mode = if no_out { "run (no --out)" } else { mode };
         *counts.entry((mode.to_string(), o.class)).or_default() += 1;
         examples
             .entry(o.class)
