@@ -4,16 +4,16 @@
 use plotters::style::RGBColor;
 
 use crate::geom::{self, Pt};
-use crate::histogram::MAX_BINS;
+use crate::histogram::{hist_bins, BinnedHistogram};
 use crate::palette::rgb;
-use crate::{Band, Histogram, LineStyle, Panel, PlotError, VLine, PALETTE};
+use crate::{Band, LineStyle, Panel, PlotError, VLine, PALETTE};
 
 /// One grid cell to draw.
 pub(crate) enum Cell<'a> {
     /// A line-plot panel.
     Panel(&'a Panel),
     /// A histogram.
-    Hist(&'a Histogram),
+    Hist(&'a BinnedHistogram),
 }
 
 impl Cell<'_> {
@@ -83,7 +83,7 @@ fn check_range(
     }
 }
 
-fn unrepresentable(title: &str) -> PlotError {
+pub(crate) fn unrepresentable(title: &str) -> PlotError {
     PlotError::UnrepresentableRange {
         panel: title.to_string(),
     }
@@ -171,9 +171,8 @@ fn prepare_panel(p: &Panel) -> Result<Content<'_>, PlotError> {
     })
 }
 
-fn prepare_hist(h: &Histogram) -> Result<Content<'_>, PlotError> {
-    let finite: Vec<f64> = h.values.iter().copied().filter(|v| v.is_finite()).collect();
-    let omitted = h.values.len() - finite.len();
+fn prepare_hist(h: &BinnedHistogram) -> Result<Content<'_>, PlotError> {
+    let omitted = h.omitted;
     let note = (omitted > 0).then(|| format!("{omitted} non-finite omitted"));
     let mut content = Content {
         title: &h.title,
@@ -188,29 +187,16 @@ fn prepare_hist(h: &Histogram) -> Result<Content<'_>, PlotError> {
         no_data: true,
         note,
     };
-    let Some((lo, hi)) = geom::extent(finite.iter().copied()) else {
+    let Some((lo, hi)) = h.extent else {
         return Ok(content);
     };
-    // Constant data: one narrow bar centred on the value.
     let view = geom::pad_range(lo, hi, 0.0).ok_or_else(|| unrepresentable(&h.title))?;
-    let (blo, bhi, bins) = if geom::is_degenerate(lo, hi) {
-        let d = (view.1 - view.0) / 10.0;
-        (lo - d, hi + d, 1)
-    } else if h.bins == 0 {
-        (
-            lo,
-            hi,
-            ((finite.len() as f64).sqrt().ceil() as usize).clamp(5, 60),
-        )
-    } else {
-        (lo, hi, h.bins.min(MAX_BINS))
-    };
+    let n: usize = h.counts.iter().sum();
+    let (blo, bhi, bins) = hist_bins(lo, hi, n, h.counts.len())
+        .filter(|(_, _, b)| *b == h.counts.len())
+        .ok_or_else(|| unrepresentable(&h.title))?;
     let width = (bhi - blo) / bins as f64;
-    let mut counts = vec![0usize; bins];
-    for v in &finite {
-        let k = (((v - blo) / width).floor().max(0.0) as usize).min(bins - 1);
-        counts[k] += 1;
-    }
+    let counts = &h.counts;
     let max_count = counts.iter().copied().max().unwrap_or(0).max(1);
     content.bars = counts
         .iter()

@@ -7,7 +7,7 @@ use plotters::prelude::*;
 use crate::content::Cell;
 use crate::draw::{self, Opts};
 use crate::error::render_err;
-use crate::{font, Figure, Histogram, PlotError};
+use crate::{font, BinnedHistogram, Figure, Histogram, PlotError};
 
 /// Smallest and largest accepted image side, in pixels.
 pub const SIZE_LIMITS: std::ops::RangeInclusive<u32> = 16..=16_384;
@@ -81,6 +81,24 @@ pub fn render_figure(fig: &Figure, path: &Path, size: (u32, u32)) -> Result<(), 
 pub fn render_histograms(
     title: &str,
     hists: &[Histogram],
+    columns: usize,
+    path: &Path,
+    size: (u32, u32),
+) -> Result<(), PlotError> {
+    let binned = hists
+        .iter()
+        .map(Histogram::binned)
+        .collect::<Result<Vec<_>, _>>()?;
+    render_binned_histograms(title, &binned, columns, path, size)
+}
+
+/// [`render_histograms`] for histograms already counted.
+///
+/// # Errors
+/// As [`render_histograms`].
+pub fn render_binned_histograms(
+    title: &str,
+    hists: &[BinnedHistogram],
     columns: usize,
     path: &Path,
     size: (u32, u32),

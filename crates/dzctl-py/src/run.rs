@@ -147,6 +147,7 @@ fn claims_list<'py>(py: Python<'py>, r: &ClaimsReport) -> PyResult<Bound<'py, Py
         let d = PyDict::new(py);
         d.set_item("id", &c.id)?;
         d.set_item("holds", c.holds)?;
+        d.set_item("status", to_py(py, &c.status)?)?;
         d.set_item("value", c.value)?;
         d.set_item("bound", c.bound)?;
         d.set_item("text", &c.statement)?;
@@ -177,11 +178,19 @@ impl Run {
         self.names.clone()
     }
 
-    /// The claims report: a list of dicts with `id`, `holds`, `value`, `bound`, `text` (the
-    /// claim and its source), `measured` (in words) and `why` (reasons it fails).
+    /// The claims report: a list of dicts with `id`, `holds`, `status` (`holds`, `fails` or
+    /// `not_evaluated` when its window held no data), `value`, `bound`, `text` (the claim and
+    /// its source), `measured` (in words) and `why` (reasons it fails or was not evaluated).
     #[getter]
     fn claims<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         claims_list(py, &self.report)
+    }
+
+    /// The run's health (dict, as `claims.json` → `health`): rows, faulty samples and rows,
+    /// non-finite rows, rows where −f_1a hit its floor, empty claim windows.
+    #[getter]
+    fn health<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.report.health)
     }
 
     /// The theorems' sufficient conditions: list of dicts `id`, `statement`, `value`, `bound`,

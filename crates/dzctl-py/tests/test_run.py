@@ -79,10 +79,12 @@ def test_claims_and_metrics(case2, case2_cli):
     for mine, theirs in zip(case2.claims, report["claims"]):
         assert set(mine) >= {"id", "holds", "value", "bound", "text"}
         assert mine["holds"] == theirs["holds"]
+        assert mine["status"] == theirs["status"]
         assert mine["value"] == theirs["value"] or (
             np.isnan(mine["value"]) and theirs["value"] is None
         )
         assert mine["text"] == theirs["statement"]
+    assert case2.health == report["health"]
     assert case2.metrics["rows"] == 12001
     assert case2.metrics["t_close"] == 2.0
     assert case2.summary["rows"] == 12001 and case2.summary["steps"] > 0
@@ -176,3 +178,15 @@ def test_reproduce_writes_what_the_cli_writes(cli, tmp_path):
     assert [r.name for r in runs] == ["paper-case1", "paper-case2", "paper-case1-reachable"]
     for f in ["index.md", "claims.json", "paper-case2/timeseries.csv", "paper-case1/claims.md"]:
         assert (mine / f).read_bytes() == (theirs / f).read_bytes(), f
+
+
+def test_a_claim_without_data_is_not_evaluated():
+    """A settling time longer than the run: the settled claims are not evaluated, and the
+    health names the empty window (as claims.json does)."""
+    sc = dzctl.load_scenario("scenarios/paper-case2.toml")
+    sc["claims"]["settle_time"] = 100.0
+    r = dzctl.run(sc)
+    by_id = {c["id"]: c for c in r.claims}
+    assert by_id["tracking_e1_converges"]["status"] == "not_evaluated"
+    assert by_id["tracking_e1_converges"]["holds"] is False
+    assert r.health["empty_windows"]

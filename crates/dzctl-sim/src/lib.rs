@@ -14,6 +14,7 @@
 //! | [`claims`] | the claims report |
 //! | [`figures`] | the paper's figures (Figures 2–4), drawn with `dzctl_plot` |
 //! | [`sweep`] | Monte-Carlo sweeps: distributions, parallel runs, shards, summaries |
+//! | [`outdir`] | output folders: written aside, locked, renamed into place with a manifest |
 
 pub mod claims;
 pub mod command;
@@ -21,6 +22,7 @@ pub mod expr;
 pub mod figures;
 pub mod integrate;
 pub mod metrics;
+pub mod outdir;
 pub mod performance;
 pub mod ph;
 pub mod plant;

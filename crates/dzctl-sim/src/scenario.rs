@@ -672,7 +672,6 @@ pub fn parse_file(text: &str) -> Result<ScenarioFile, ScenarioError> {
     })
 }
 
-
 fn first_line(s: &str) -> &str {
     s.lines().next().unwrap_or("")
 }
