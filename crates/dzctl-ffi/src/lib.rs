@@ -903,7 +903,7 @@ pub unsafe extern "C" fn dzctl_paper_init(
     // SAFETY: `out` non-null and valid for writes.
     unsafe { ptr::write(out, ptr::null_mut()) };
     let (need, align) = (dzctl_controller_size(), dzctl_controller_align());
-    if storage_size < need || (storage as usize) % align != 0 {
+    if storage_size < need || !(storage as usize).is_multiple_of(align) {
         // SAFETY: `err` contract.
         return unsafe {
             report(

@@ -3,8 +3,9 @@
 use std::path::{Path, PathBuf};
 
 use dzctl_sim::sweep::{
-    execute, merge, read_output, write_outputs, write_runs_csv, ExecOptions, Manifest, Outcome,
-    OutputWriter, RunRecord, Shard, Sweep, METRICS,
+    execute, manifest_json_string, merge, merge_outputs, parse_output, read_output,
+    runs_csv_string, write_outputs, write_runs_csv, ExecOptions, Manifest, Outcome, OutputWriter,
+    RunRecord, Shard, Sweep, METRICS,
 };
 
 fn scenario(name: &str) -> String {
@@ -196,6 +197,71 @@ fn merged_shards_give_exactly_the_unsharded_summary() {
     std::fs::write(&mp, mj.to_string()).unwrap();
     let e = merge(&shard_dirs).unwrap_err().to_string();
     assert!(e.contains("missing runs"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Shards held in memory (as the Python bindings and Dask pass them) go through text and back
+/// bit for bit, merge to the unsharded records, and meet the checks of the folder merge.
+#[test]
+fn shards_in_memory_merge_like_folders() {
+    let dir = temp_dir("merge-mem");
+    let text = format!(
+        "{}[[vary]]\nfield = \"plant.tau_v\"\ndist = \"uniform\"\nlow = -0.01\nhigh = 0.15\n",
+        quick_header(12, 5)
+    );
+    let sw = sweep(&dir, "mem.toml", &text);
+    let all = run_on(&sw, 1, None);
+    let whole = dir.join("whole");
+    write_outputs(&whole, &Manifest::new(&sw, None), &all, false).unwrap();
+    let n = 3;
+    let mut parts = Vec::new();
+    for k in 1..=n {
+        let s = Shard { k, n };
+        let m = Manifest::new(&sw, Some(s));
+        let recs = run_on(&sw, 1, Some(s));
+        let (m2, back) = parse_output(
+            &format!("task-{k}"),
+            &manifest_json_string(&m),
+            &runs_csv_string(&m, &recs),
+        )
+        .unwrap();
+        assert_eq!((&m2, &back), (&m, &recs));
+        parts.push((format!("task-{k}"), (m2, back)));
+    }
+    // the texts are the files a folder holds
+    let m = Manifest::new(&sw, None);
+    assert_eq!(
+        runs_csv_string(&m, &all),
+        std::fs::read_to_string(whole.join("runs.csv")).unwrap()
+    );
+    assert_eq!(
+        manifest_json_string(&m),
+        std::fs::read_to_string(whole.join("sweep.json")).unwrap()
+    );
+    parts.reverse();
+    let (mm, recs) = merge_outputs(parts.clone()).unwrap();
+    assert_eq!(recs, all);
+    assert_eq!(mm.shard, None);
+    // a missing shard, a shard twice, a shard with a run dropped: named by label
+    let e = merge_outputs(parts[..2].to_vec()).unwrap_err().to_string();
+    assert!(e.contains("missing shard"), "{e}");
+    let mut twice = parts.clone();
+    twice.push(parts[0].clone());
+    let e = merge_outputs(twice).unwrap_err().to_string();
+    assert!(e.contains("given twice"), "{e}");
+    let mut short = parts.clone();
+    short[1].1 .1.pop();
+    let e = merge_outputs(short).unwrap_err().to_string();
+    assert!(e.contains(&parts[1].0) && e.contains("rows"), "{e}");
+    // malformed texts
+    let e = parse_output("t", "{", "").unwrap_err().to_string();
+    assert!(e.contains("t") && e.contains("malformed"), "{e}");
+    let good = runs_csv_string(&m, &all);
+    let bad = good.replacen(",", ",x", 1);
+    let e = parse_output("t", &manifest_json_string(&m), &bad)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("t/runs.csv"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -47,8 +47,8 @@ pub use summary::{
 };
 pub use table::{
     manifest_json_string, merge, merge_outputs, merge_plan, parse_output, read_manifest,
-    read_output, read_runs_csv, runs_csv_string, write_outputs, write_runs_csv, Manifest,
-    MergeFailure, MergePlan, OutputWriter, RunsReader, RunsWriter, OUTPUT_FILES,
+    read_output, read_runs_csv, runs_csv_string, write_outputs, write_runs_csv, LabelledOutput,
+    Manifest, MergeFailure, MergePlan, OutputWriter, RunsReader, RunsWriter, OUTPUT_FILES,
 };
 
 /// A rejected sweep file, shard spec or shard folder: where and why, in one line. The same type

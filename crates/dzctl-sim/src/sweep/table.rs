@@ -899,15 +899,16 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Manifest, Vec<RunRecord>), SweepError>
     Ok((plan.manifest, all))
 }
 
+/// A shard output held in memory, with the label that names it in errors.
+pub type LabelledOutput = (String, (Manifest, Vec<RunRecord>));
+
 /// Merges shard outputs held in memory (each with a label naming it in errors: a folder, a
 /// task), with the checks and the result of [`merge`]: the same sweep, every shard once, each
 /// holding exactly its runs in index order.
 ///
 /// # Errors
 /// A [`SweepError`] naming the output and what differs or is missing.
-pub fn merge_outputs(
-    parts: Vec<(String, (Manifest, Vec<RunRecord>))>,
-) -> Result<(Manifest, Vec<RunRecord>), SweepError> {
+pub fn merge_outputs(parts: Vec<LabelledOutput>) -> Result<(Manifest, Vec<RunRecord>), SweepError> {
     let heads: Vec<(String, Manifest)> = parts
         .iter()
         .map(|(l, (m, _))| (l.clone(), m.clone()))
@@ -915,8 +916,7 @@ pub fn merge_outputs(
     let (manifest, order) = check_shards(&heads)?;
     let n = order.len();
     let runs = manifest.runs;
-    let mut parts: Vec<Option<(String, (Manifest, Vec<RunRecord>))>> =
-        parts.into_iter().map(Some).collect();
+    let mut parts: Vec<Option<LabelledOutput>> = parts.into_iter().map(Some).collect();
     let mut shards: Vec<(String, std::vec::IntoIter<RunRecord>)> = Vec::with_capacity(n);
     for (k, i) in order.into_iter().enumerate() {
         let Some((label, (_, recs))) = parts[i].take() else {
