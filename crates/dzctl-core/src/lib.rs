@@ -77,6 +77,6 @@ pub use conditions::{condition_report, Condition, ConditionReport, Verdict};
 pub use known::KnownTerms;
 pub use law::{Drive, FilterPolicy, Inputs, LoopState, Signals, N_STATES};
 pub use observer::{ObserverSignals, ObserverState};
-pub use params::{InitialState, ParamError, ParamErrorKind, Params};
+pub use params::{InitialState, Num, ParamError, ParamErrorKind, Params};
 pub use reference::ReferenceModel;
 pub use sampled::{Controller, Fault, Mode, Options, Output};

@@ -119,9 +119,26 @@ pub struct ParamError {
     pub kind: ParamErrorKind,
 }
 
+/// A number as a message shows it: the shortest text that reads back to the same `f64`, in
+/// decimal for magnitudes in `[1e-4, 1e16)` and in exponent form outside (`1e-300`, not 301
+/// digits).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Num(pub f64);
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let a = self.0.abs();
+        if a == 0.0 || !a.is_finite() || (1e-4..1e16).contains(&a) {
+            write!(f, "{}", self.0)
+        } else {
+            write!(f, "{:e}", self.0)
+        }
+    }
+}
+
 impl fmt::Display for ParamError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "invalid `{}` = {}: ", self.field, self.value)?;
+        write!(f, "invalid `{}` = {}: ", self.field, Num(self.value))?;
         match self.kind {
             ParamErrorKind::NotFinite => write!(f, "must be a finite number"),
             ParamErrorKind::NotPositive => write!(f, "must be > 0"),

@@ -480,3 +480,25 @@ mod in_range {
         }
     }
 }
+
+/// Numbers in messages are short and read back to the same value.
+#[test]
+fn numbers_in_messages_are_compact_and_exact() {
+    use dzctl_core::Num;
+    for (v, text) in [
+        (1e-300, "1e-300"),
+        (1e200, "1e200"),
+        (0.00005, "5e-5"),
+        (0.0005, "0.0005"),
+        (0.003, "0.003"),
+        (-2.5, "-2.5"),
+        (0.0, "0"),
+        (5e-324, "5e-324"),
+        (f64::MAX, "1.7976931348623157e308"),
+    ] {
+        let s = Num(v).to_string();
+        assert_eq!(s, text);
+        assert_eq!(s.parse::<f64>().unwrap().to_bits(), v.to_bits(), "{s}");
+    }
+    assert_eq!(Num(f64::NAN).to_string(), "NaN");
+}

@@ -137,7 +137,9 @@ def test_controller_param_errors():
 
 def test_a_failed_integration_is_a_run_error(root):
     d = dzctl.load_scenario(root / CASE2)
-    d["simulation"].update(rtol=1e-300, atol=1e-300, horizon=3.0)
+    # a gain inside the parameter range that the integrator cannot follow
+    d["simulation"].update(horizon=3.0)
+    d["controller"]["k_c1"] = 1e25
     with pytest.raises(dzctl.RunError, match="paper-case2: integration failed"):
         dzctl.run(d)
 
@@ -149,3 +151,10 @@ def test_an_unwritable_output_is_an_output_error(root, tmp_path):
     blocker.write_text("")
     with pytest.raises(dzctl.OutputError, match=str(blocker)):
         r.figures(blocker / "sub")
+
+
+def test_tiny_values_are_named_compactly(root):
+    d = dzctl.load_scenario(root / CASE2)
+    d["simulation"].update(rtol=1e-300)
+    with pytest.raises(dzctl.ScenarioError, match=r"simulation.rtol: rtol = 1e-300 must lie in \[1e-14, 1\)"):
+        dzctl.run(d)

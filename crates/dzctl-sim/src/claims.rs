@@ -70,6 +70,9 @@ pub struct RunHealth {
     pub f1a_clamped_rows: usize,
     /// Windows of the claims that hold no data, in words.
     pub empty_windows: Vec<String>,
+    /// Work limits the run hit, in words (e.g. the sampled controller's sub-step cap).
+    #[serde(default)]
+    pub work_limits: Vec<String>,
 }
 
 impl RunHealth {
@@ -80,6 +83,7 @@ impl RunHealth {
             && self.nonfinite_rows == 0
             && self.f1a_clamped_rows == 0
             && self.empty_windows.is_empty()
+            && self.work_limits.is_empty()
     }
 }
 
@@ -219,6 +223,7 @@ pub fn health(m: &Metrics) -> RunHealth {
         nonfinite_rows: m.nonfinite_rows,
         f1a_clamped_rows: m.f1a_clamped_rows,
         empty_windows,
+        work_limits: Vec::new(),
     }
 }
 
@@ -266,6 +271,28 @@ fn tracking_reasons(sc: &Scenario, m: &Metrics, p: &Params, conds: &[Condition])
         }
     }
     why
+}
+
+/// Work limits a run of `sc` hits by construction: a sample time longer than the sampled
+/// controller's sub-steps can cover (`max_substeps` × `max_substep`, 64 × 10·τ_T1 by default),
+/// where its states are integrated with steps longer than the bound it documents.
+#[must_use]
+pub fn work_limits(sc: &Scenario) -> Vec<String> {
+    let mut out = Vec::new();
+    if let Some(ts) = sc.file.simulation.sample_time {
+        let o = dzctl_core::Options::default();
+        let substep = o.max_substep.unwrap_or(10.0 * sc.params.tau_t1);
+        let cap = f64::from(o.max_substeps) * substep;
+        if ts > cap {
+            out.push(format!(
+                "the sample time {ts} exceeds {} sub-steps of {substep:e} (10·τ_T1): the \
+                 controller's states were integrated in steps of {:e}, coarser than its bound",
+                o.max_substeps,
+                ts / f64::from(o.max_substeps)
+            ));
+        }
+    }
+    out
 }
 
 /// Builds the report from a run's metrics.
@@ -552,7 +579,10 @@ pub fn evaluate(sc: &Scenario, m: &Metrics) -> ClaimsReport {
         description: sc.file.description.clone(),
         sample_time: sc.file.simulation.sample_time,
         conditions: conds.into_iter().map(ConditionEntry::from).collect(),
-        health: health(m),
+        health: RunHealth {
+            work_limits: work_limits(sc),
+            ..health(m)
+        },
         claims,
         metrics: m.clone(),
     }
@@ -674,7 +704,7 @@ fn write_health(s: &mut String, h: &RunHealth) {
                 h.f1a_clamped_rows
             );
         }
-        for w in &h.empty_windows {
+        for w in h.empty_windows.iter().chain(&h.work_limits) {
             let _ = writeln!(s, "- {w}");
         }
         let _ = writeln!(s);

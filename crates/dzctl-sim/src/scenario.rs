@@ -531,7 +531,7 @@ impl Scenario {
                 "simulation.rtol",
                 format!(
                     "rtol = {} must lie in [{:e}, 1): below it the integrator works on round-off",
-                    s.rtol,
+                    dzctl_core::Num(s.rtol),
                     limits::MIN_RTOL
                 ),
             ));
@@ -681,6 +681,7 @@ fn first_line(s: &str) -> &str {
 /// `sampling-study`, a sample time given on the command line) meets the same limits.
 pub mod limits {
     use super::{serr, ScenarioError};
+    use dzctl_core::Num;
 
     /// Fewest intervals of the output grid over the horizon: fewer cannot show the response, and
     /// the claims' windows would hold one or two rows.
@@ -708,8 +709,11 @@ pub mod limits {
             return Err(serr(
                 field,
                 format!(
-                    "{} = {step} gives {n:.3} interval(s) over the horizon {horizon}; at least {min} are needed",
-                    field.rsplit('.').next().unwrap_or(field)
+                    "{} = {} gives {n:.3} interval(s) over the horizon {}; at least {min} are \
+                     needed",
+                    field.rsplit('.').next().unwrap_or(field),
+                    Num(step),
+                    Num(horizon)
                 ),
             ));
         }
@@ -717,8 +721,10 @@ pub mod limits {
             return Err(serr(
                 field,
                 format!(
-                    "{} = {step} gives {n:.3e} {what} over the horizon {horizon}; at most                      {MAX_POINTS:e}",
-                    field.rsplit('.').next().unwrap_or(field)
+                    "{} = {} gives {n:.3e} {what} over the horizon {}; at most {MAX_POINTS:e}",
+                    field.rsplit('.').next().unwrap_or(field),
+                    Num(step),
+                    Num(horizon)
                 ),
             ));
         }
@@ -732,7 +738,11 @@ pub mod limits {
             return Err(serr(
                 "simulation.plant_max_step",
                 format!(
-                    "plant_max_step = {max_step} with sample_time = {ts} gives {steps:.3e} RK4                      steps of the plant over the horizon {horizon}; at most {MAX_PLANT_STEPS:e}"
+                    "plant_max_step = {} with sample_time = {} gives {steps:.3e} RK4 steps of the \
+                     plant over the horizon {}; at most {MAX_PLANT_STEPS:e}",
+                    Num(max_step),
+                    Num(ts),
+                    Num(horizon)
                 ),
             ));
         }

@@ -271,3 +271,28 @@ fn case1_open_loop_reaches_the_documented_concentration() {
     .unwrap();
     assert!(text.contains("0.02654 mol/L"));
 }
+
+/// A sample time beyond the sampled controller's sub-step cap (64 × 10·τ_T1 = 0.64 min in case
+/// 2) is a work limit the report names; a short one is not.
+#[test]
+fn the_substep_cap_is_a_named_work_limit() {
+    for (ts, limited) in [(0.01, false), (0.6, false), (1.0, true)] {
+        let sc = with("paper-case2.toml", |f| {
+            f.simulation.sample_time = Some(ts);
+            f.simulation.output_dt = ts.min(0.01);
+        })
+        .unwrap();
+        let r = report(&sc);
+        assert_eq!(!r.health.work_limits.is_empty(), limited, "ts = {ts}");
+        if limited {
+            assert!(!r.health.is_clean());
+            assert!(
+                r.health.work_limits[0].contains("sub-steps"),
+                "{:?}",
+                r.health.work_limits
+            );
+            let md = dzctl_sim::claims::to_markdown(&r);
+            assert!(md.contains("sub-steps of"), "{md}");
+        }
+    }
+}
