@@ -170,3 +170,31 @@ fn every_command_has_help() {
         );
     }
 }
+
+/// A plant whose −f_1a is known before any run (the mass–spring–damper: −f_1a = 1) gets a verdict
+/// on eq. (67)'s condition from `check`, not "NaN … unknown until a run"; the reactor, whose
+/// −f_1a depends on the state, stays unknown.
+#[test]
+fn check_judges_a_constant_f1a_before_any_run() {
+    let out = |name: &str| {
+        let o = dzctl().arg("check").arg(scenario(name)).output().unwrap();
+        assert!(o.status.success());
+        String::from_utf8(o.stdout).unwrap()
+    };
+    let msd = out("mass-spring-damper.toml");
+    let line = msd
+        .lines()
+        .find(|l| l.contains("-f_1a >= f1a_floor"))
+        .unwrap();
+    assert!(
+        line.ends_with(": holds") && line.contains("value 1e0"),
+        "{line}"
+    );
+    assert!(!msd.contains("NaN"), "{msd}");
+    let reactor = out("paper-case2.toml");
+    let line = reactor
+        .lines()
+        .find(|l| l.contains("-f_1a >= f1a_floor"))
+        .unwrap();
+    assert!(line.contains("unknown until a run"), "{line}");
+}
