@@ -41,6 +41,9 @@ pub enum Status {
     /// The data the claim is judged on is missing (an empty window, every sample faulty):
     /// nothing is said about it.
     NotEvaluated,
+    /// The controller has none of the paper's signals the claim is about (x̂1, x̂2, θ̂, e1, …):
+    /// the claims of Theorems 1–2 say nothing about it.
+    NotApplicable,
 }
 
 impl Status {
@@ -51,6 +54,7 @@ impl Status {
             Status::Holds => "holds",
             Status::Fails => "fails",
             Status::NotEvaluated => "not evaluated",
+            Status::NotApplicable => "not applicable",
         }
     }
 }
@@ -558,6 +562,28 @@ pub fn evaluate(sc: &Scenario, m: &Metrics) -> ClaimsReport {
     }
 }
 
+/// The claims of a run by a controller without the paper's signals (a baseline): every claim of
+/// the report, [`Status::NotApplicable`], with no measured value (`value` NaN, written as `null`
+/// in JSON) and the reason.
+#[must_use]
+pub fn not_applicable(sc: &Scenario, controller: &str) -> Vec<Claim> {
+    evaluate(sc, &Metrics::default())
+        .claims
+        .into_iter()
+        .map(|c| Claim {
+            measured: String::new(),
+            value: f64::NAN,
+            holds: false,
+            status: Status::NotApplicable,
+            why: vec![format!(
+                "the {controller} controller has no x̂1, x̂2, θ̂, e1, T_1 signals: Theorems 1–2 \
+                 are about the paper's controller"
+            )],
+            ..c
+        })
+        .collect()
+}
+
 /// The report as Markdown.
 #[must_use]
 pub fn to_markdown(r: &ClaimsReport) -> String {
@@ -618,6 +644,7 @@ pub fn to_markdown(r: &ClaimsReport) -> String {
                 Status::Holds => "yes",
                 Status::Fails => "**no**",
                 Status::NotEvaluated => "*not evaluated*",
+                Status::NotApplicable => "*not applicable*",
             }
         );
     }

@@ -8,7 +8,9 @@
 //! | [`signal`], [`command`], [`ph`] | time signals, the command r(t), Appendix A's pH model |
 //! | [`scenario`] | TOML scenario files and their validation |
 //! | [`integrate`] | ODE integration of one smooth segment (diffsol) |
+//! | [`controller`] | the controllers a run can use: the paper's and the baselines, one interface |
 //! | [`run`] | continuous and sampled-data closed-loop runs |
+//! | [`compare`] | every controller on one scenario: metrics, claims, tables, overlay figures |
 //! | [`record`] | rows, sinks, CSV |
 //! | [`metrics`] | streaming metrics behind the claims |
 //! | [`claims`] | the claims report |
@@ -18,6 +20,8 @@
 
 pub mod claims;
 pub mod command;
+pub mod compare;
+pub mod controller;
 pub mod expr;
 pub mod figures;
 pub mod integrate;

@@ -9,6 +9,7 @@ use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 
 use crate::command::PreparedCommand;
+use crate::controller::{ControllerRow, ControllerSink, CoreSignals, SimController};
 use crate::integrate::{integrate_segment, IntegrateError, OdeSystem, SegmentStats, SolverOptions};
 use crate::plant::{rk4_held, true_deltas, Plant, MAX_EXTRAS, MAX_PLANT_STATES};
 use crate::record::{Row, Sink};
@@ -565,6 +566,384 @@ pub fn run_sampled(sc: &Scenario, ts: f64, sink: &mut dyn Sink) -> Result<RunSum
                 out.fault.is_some(),
             )?;
             faults_since_row = 0;
+            summary.rows += 1;
+        }
+        summary.segments += 1;
+        if k < samples {
+            for j in 0..substeps {
+                rk4_held(plant, grid_t + j as f64 * h, &mut x[..n], u, h);
+            }
+            if let Some((what, value)) = plant_nonfinite(&x[..n]) {
+                return Err(RunError::NonFinite {
+                    t: (k + 1) as f64 * ts,
+                    what,
+                    value,
+                });
+            }
+        }
+    }
+    Ok(summary)
+}
+
+/// Runs a scenario with the controller `ctrl` (the paper's or a baseline, [`crate::controller`]):
+/// sampled-data when `simulation.sample_time` is set, continuous otherwise. The plant, command,
+/// open-loop phase, start policy, sensor noise and limits are the scenario's, whatever the
+/// controller; the rows go to a [`ControllerSink`] with the columns of
+/// [`crate::controller::ControllerTrace`].
+///
+/// For the paper's controller this is the same computation as [`run`] (the same right-hand side
+/// in the same floating-point order, the same segments and samples), recorded in the common
+/// columns; `tests/compare.rs` checks that the two agree bit for bit.
+///
+/// # Errors
+/// [`RunError`] when the integrator fails, the controller cannot be built or the run diverges.
+pub fn run_controller(
+    sc: &Scenario,
+    ctrl: &dyn SimController,
+    sink: &mut dyn ControllerSink,
+) -> Result<RunSummary, RunError> {
+    match sc.file.simulation.sample_time {
+        Some(ts) => run_controller_sampled(sc, ctrl, ts, sink),
+        None => run_controller_continuous(sc, ctrl, sink),
+    }
+}
+
+/// Plant + any controller as one ODE (see [`LoopOde`] for the time of the inputs).
+struct ControllerOde<'a> {
+    plant: &'a dyn Plant,
+    ctrl: &'a dyn SimController,
+    cmd: PreparedCommand<'a>,
+    drive: Drive,
+    n: usize,
+    nc: usize,
+    t_end: f64,
+    t_lo: f64,
+    t_hi: f64,
+}
+
+/// Most own signals of a controller (the paper's has 11, the DSC ablation 16).
+const MAX_OWN: usize = 32;
+
+impl ControllerOde<'_> {
+    fn times(&self, t: f64) -> (f64, f64) {
+        let t = t.min(self.t_end);
+        (t, t.clamp(self.t_lo, self.t_hi))
+    }
+
+    /// The core signals and r at (t, y); the own signals go to `own`, the controller's
+    /// derivative to `dc`.
+    fn eval(
+        &self,
+        t: f64,
+        tp: f64,
+        y: &[f64],
+        dc: &mut [f64],
+        own: &mut [f64],
+    ) -> (CoreSignals, f64) {
+        let r = self.cmd.eval(t);
+        let inputs = Inputs {
+            x1: y[0],
+            r,
+            known: self.plant.known(tp, &y[..self.n]),
+        };
+        let core = self
+            .ctrl
+            .evaluate(&y[self.n..self.n + self.nc], &inputs, self.drive, dc, own);
+        (core, r)
+    }
+}
+
+impl OdeSystem for ControllerOde<'_> {
+    fn dim(&self) -> usize {
+        self.n + self.nc
+    }
+
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let (t, tp) = self.times(t);
+        let mut own = [0.0; MAX_OWN];
+        let (plant_dy, ctrl_dy) = dy.split_at_mut(self.n);
+        let (core, _) = self.eval(t, tp, y, ctrl_dy, &mut own);
+        self.plant.derivative(tp, &y[..self.n], core.u, plant_dy);
+    }
+}
+
+/// Sends one row of a run through [`SimController`].
+///
+/// # Errors
+/// [`RunError::NonFinite`] for a non-finite plant state, `u` or (at a valid sample) `u_nc`.
+fn emit_controller(sink: &mut dyn ControllerSink, row: &ControllerRow<'_>) -> Result<(), RunError> {
+    sink.record(row);
+    let bad = plant_nonfinite(row.x).or_else(|| {
+        let mut v = vec![("u", row.core.u)];
+        if !row.faulty {
+            v.push(("u_nc", row.core.u_nc));
+        }
+        v.into_iter().find(|(_, v)| !v.is_finite())
+    });
+    match bad {
+        Some((what, value)) => Err(RunError::NonFinite {
+            t: row.t,
+            what,
+            value,
+        }),
+        None => Ok(()),
+    }
+}
+
+fn check_own(ctrl: &dyn SimController) -> Result<usize, RunError> {
+    let k = ctrl.signal_names().len();
+    if k > MAX_OWN {
+        return Err(RunError::Controller(ParamError {
+            field: "signal_names",
+            value: k as f64,
+            kind: dzctl_core::ParamErrorKind::NotPositive,
+        }));
+    }
+    Ok(k)
+}
+
+/// [`run_continuous`] for any controller: the same segments (command steps, the closure, the
+/// plant's kinks), the same output grid and the same bumpless start at the closure.
+fn run_controller_continuous(
+    sc: &Scenario,
+    ctrl: &dyn SimController,
+    sink: &mut dyn ControllerSink,
+) -> Result<RunSummary, RunError> {
+    let k_own = check_own(ctrl)?;
+    let plant = sc.plant.as_plant();
+    let n = plant.dim();
+    let nc = ctrl.n_states();
+    let t_close = sc.t_close();
+    let mut y = vec![0.0; n + nc];
+    y[..n].copy_from_slice(&plant.initial_state()[..n]);
+    y[n..].copy_from_slice(&ctrl.initial_state());
+    let sim = &sc.file.simulation;
+    let cmd = sc.file.command.prepare();
+    let opts = SolverOptions::new(sim.method.into(), sc.tol);
+    let bounds = segment_bounds(sc);
+    let grid = OutputGrid::new(sim.horizon, sim.output_dt);
+    let snap = 1e-9 * sim.output_dt;
+    let mut times = Vec::with_capacity(grid.len().min(OUTPUT_CHUNK));
+    let mut summary = RunSummary {
+        t_close,
+        ..RunSummary::default()
+    };
+    let mut dc = vec![0.0; nc];
+    let mut own = [0.0; MAX_OWN];
+    let mut gi = 0usize;
+    let last = bounds.len().saturating_sub(2);
+    for (si, w) in bounds.windows(2).enumerate() {
+        let (a, b) = (w[0], w[1]);
+        let closed = a >= t_close;
+        let drive = if closed {
+            Drive::Auto
+        } else {
+            open_loop_drive(sc)
+        };
+        let at_closure = closed && (a - t_close).abs() <= 1e-12 * sim.horizon.max(1.0);
+        if at_closure && sc.file.controller.start == StartPolicy::Bumpless {
+            let inputs = Inputs {
+                x1: y[0],
+                r: cmd.eval(a),
+                known: plant.known(a, &y[..n]),
+            };
+            let u = if t_close > 0.0 {
+                sc.file.open_loop.u
+            } else {
+                sc.params.u_min
+            };
+            let (_, xc) = y.split_at_mut(n);
+            ctrl.start_bumpless(xc, &inputs, u);
+        }
+        let (t_lo, t_hi) = plant_window(plant, a, b);
+        let ode = ControllerOde {
+            plant,
+            ctrl,
+            cmd,
+            drive,
+            n,
+            nc,
+            t_end: if si == last { b } else { just_below(b) },
+            t_lo,
+            t_hi,
+        };
+        let in_segment = |t: f64| {
+            if si == last {
+                t <= b + snap
+            } else {
+                t < b - snap
+            }
+        };
+        let mut stats = SegmentStats::default();
+        while gi < grid.len() && grid.at(gi) <= a + snap && in_segment(grid.at(gi)) {
+            let (t, tp) = ode.times(a);
+            let (core, r) = ode.eval(t, tp, &y, &mut dc, &mut own);
+            let row = ControllerRow {
+                t: a,
+                x: &y[..n],
+                r,
+                core,
+                own: &own[..k_own],
+                closed,
+                faulty: false,
+            };
+            emit_controller(sink, &row)?;
+            summary.rows += 1;
+            gi += 1;
+        }
+        let mut t0 = a;
+        loop {
+            times.clear();
+            while gi < grid.len() && in_segment(grid.at(gi)) && times.len() < OUTPUT_CHUNK {
+                times.push(grid.at(gi).min(b));
+                gi += 1;
+            }
+            let more = gi < grid.len() && in_segment(grid.at(gi));
+            let t1 = if more { times[times.len() - 1] } else { b };
+            if t1 > t0 {
+                let mut bad = None;
+                let mut rows = 0usize;
+                let mut dcl = vec![0.0; nc];
+                let mut ownl = [0.0; MAX_OWN];
+                let s = integrate_segment(&ode, &opts, t0, t1, &mut y, &times, |t, yy| {
+                    let (te, tp) = ode.times(t);
+                    let (core, r) = ode.eval(te, tp, yy, &mut dcl, &mut ownl);
+                    let row = ControllerRow {
+                        t,
+                        x: &yy[..n],
+                        r,
+                        core,
+                        own: &ownl[..k_own],
+                        closed,
+                        faulty: false,
+                    };
+                    if let Err(e) = emit_controller(sink, &row) {
+                        bad.get_or_insert(e);
+                    }
+                    rows += 1;
+                })
+                .map_err(|source| RunError::Integrate { t0, source })?;
+                if let Some(e) = bad {
+                    return Err(e);
+                }
+                summary.rows += rows;
+                add_stats(&mut stats, &s);
+            }
+            t0 = t1;
+            if !more {
+                break;
+            }
+        }
+        if let Some(i) = y.iter().position(|v| !v.is_finite()) {
+            return Err(RunError::NonFinite {
+                t: b,
+                what: if i < n {
+                    "plant state"
+                } else {
+                    "controller state"
+                },
+                value: y[i],
+            });
+        }
+        summary.segments += 1;
+        add_stats(&mut summary.stats, &stats);
+    }
+    Ok(summary)
+}
+
+/// [`run_sampled`] for any controller: the same samples, noise, zero-order hold and plant
+/// integration; the controller's sampled face is [`SimController::sampled`].
+fn run_controller_sampled(
+    sc: &Scenario,
+    ctrl: &dyn SimController,
+    ts: f64,
+    sink: &mut dyn ControllerSink,
+) -> Result<RunSummary, RunError> {
+    let k_own = check_own(ctrl)?;
+    let plant = sc.plant.as_plant();
+    let n = plant.dim();
+    let sim = &sc.file.simulation;
+    let cmd = sc.file.command.prepare();
+    let t_close = sc.t_close();
+    let bumpless = sc.file.controller.start == StartPolicy::Bumpless;
+    let filters = if bumpless {
+        FilterPolicy::Hold
+    } else {
+        FilterPolicy::Run
+    };
+    let mode = if t_close > 0.0 || bumpless {
+        Mode::Manual {
+            u: if t_close > 0.0 {
+                sc.file.open_loop.u
+            } else {
+                sc.params.u_min
+            },
+        }
+    } else {
+        Mode::Auto
+    };
+    let mut face = ctrl.sampled(mode, filters)?;
+    let mut x = plant.initial_state();
+    let noise = sc.file.sensor.noise_std;
+    let normal =
+        Normal::new(0.0, noise.max(f64::MIN_POSITIVE)).map_err(|_| RunError::NonFinite {
+            t: 0.0,
+            what: "sensor.noise_std",
+            value: noise,
+        })?;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(sc.file.sensor.seed);
+    let samples = (sim.horizon / ts + 1e-9).floor() as usize;
+    let every = ((sim.output_dt / ts).round() as usize).max(1);
+    let substeps = ((ts / sim.plant_max_step).ceil() as usize).max(1);
+    let h = ts / substeps as f64;
+    let snap = 1e-9 * ts;
+    let mut marks = segment_bounds(sc);
+    marks.retain(|&b| b > 0.0);
+    let mut mark = 0usize;
+    let mut summary = RunSummary {
+        t_close,
+        sample_time: Some(ts),
+        ..RunSummary::default()
+    };
+    let mut own = [0.0; MAX_OWN];
+    for k in 0..=samples {
+        let grid_t = k as f64 * ts;
+        while mark < marks.len() && marks[mark] < grid_t - snap {
+            mark += 1;
+        }
+        let t = match marks.get(mark) {
+            Some(&b) if (b - grid_t).abs() <= snap => b,
+            _ => grid_t,
+        };
+        if t >= t_close && matches!(face.mode(), Mode::Manual { .. }) {
+            face.set_mode(Mode::Auto)?;
+        }
+        let meas = if noise > 0.0 {
+            x[0] + normal.sample(&mut rng)
+        } else {
+            x[0]
+        };
+        let r = cmd.eval(t);
+        let mut xm = [0.0; MAX_PLANT_STATES];
+        xm[..n].copy_from_slice(&x[..n]);
+        xm[0] = meas;
+        let known = plant.known(t, &xm[..n]);
+        let out = face.step(meas, r, known, if k == 0 { 0.0 } else { ts }, &mut own);
+        if out.fault.is_some() {
+            summary.faults += 1;
+        }
+        let u = out.u;
+        if k % every == 0 || k == samples {
+            let row = ControllerRow {
+                t,
+                x: &x[..n],
+                r,
+                core: out.core,
+                own: &own[..k_own],
+                closed: !matches!(out.mode, Mode::Manual { .. }),
+                faulty: out.fault.is_some(),
+            };
+            emit_controller(sink, &row)?;
             summary.rows += 1;
         }
         summary.segments += 1;

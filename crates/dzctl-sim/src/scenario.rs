@@ -8,6 +8,7 @@ use dzctl_core::{InitialState, ParamError, Params};
 use serde::{Deserialize, Serialize};
 
 use crate::command::Command;
+use crate::controller::ControllersSpec;
 use crate::integrate::{Method, Tolerances};
 use crate::plant::expression::{ExpressionPlant, ExpressionSpec};
 use crate::plant::reactor::{KnownVolume, VolumeModel};
@@ -43,6 +44,9 @@ pub struct ScenarioFile {
     /// Thresholds of the claims report.
     #[serde(default)]
     pub claims: ClaimsSpec,
+    /// Parameters of the baseline controllers (`[controllers.pid]`, …), for `dzctl compare`.
+    #[serde(default, skip_serializing_if = "ControllersSpec::is_empty")]
+    pub controllers: ControllersSpec,
 }
 
 /// The plant and its parameters (in files: `[plant]` with `kind = "…"` and the variant's fields).
@@ -613,13 +617,15 @@ impl Scenario {
             rtol: s.rtol,
             atol: s.atol,
         };
-        Ok(Self {
+        let sc = Self {
             file,
             plant,
             params,
             init,
             tol,
-        })
+        };
+        sc.file.controllers.validate(&sc)?;
+        Ok(sc)
     }
 
     /// The same scenario run by the sampled-data controller with sample time `ts`.

@@ -6,6 +6,7 @@
 #[macro_use]
 mod print;
 mod bench_cmd;
+mod compare_cmd;
 mod error;
 mod fmu_cmd;
 mod output;
@@ -65,6 +66,8 @@ enum Command {
     Bench(bench_cmd::BenchArgs),
     /// Run scenarios with the sampled-data controller over a range of sample times.
     SamplingStudy(study_cmd::StudyArgs),
+    /// Run every controller (the paper's and the baselines) on one scenario and compare them.
+    Compare(compare_cmd::CompareArgs),
     /// Export the scenario's sampled-data controller as an FMI 2.0 co-simulation FMU.
     ExportFmu(fmu_cmd::ExportFmuArgs),
 }
@@ -161,6 +164,7 @@ fn cmd_run(scenario: PathBuf, out: Option<PathBuf>, ts: Option<f64>) -> Result<(
             match c.status {
                 dzctl_sim::claims::Status::Holds => "holds",
                 dzctl_sim::claims::Status::Fails => "FAILS",
+                dzctl_sim::claims::Status::NotApplicable => "not applicable",
                 _ => "not evaluated",
             },
             c.id
@@ -223,6 +227,7 @@ fn main() -> ExitCode {
         Command::Bench(a) => bench_cmd::run(a),
         Command::SamplingStudy(a) => study_cmd::run(a),
         Command::ExportFmu(a) => fmu_cmd::run(a),
+        Command::Compare(a) => compare_cmd::run(a),
     };
     match res {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,596 @@
+//! The controllers a scenario can run: the paper's observer-based adaptive controller and the
+//! baselines of `dzctl_core::baseline` (PID, linear ADRC, sliding mode, the quadratic-Lyapunov
+//! DSC ablation), behind one object-safe interface, [`SimController`].
+//!
+//! A controller gives
+//! - its name, its state names and its initial states taken from the scenario;
+//! - a **continuous face**: the derivative of its states and its signals at `(t, states, inputs,
+//!   drive)` ([`SimController::evaluate`]), so that a run integrates it with the plant as one ODE;
+//! - a **sampled face** ([`SimController::sampled`]): the core's sampled-data controller
+//!   (`dzctl_core::Controller` for the paper's, `dzctl_core::baseline::Sampled<L, N>` for a
+//!   baseline) behind [`SampledFace`];
+//! - its own signal names and values for recording, beside the common ones ([`CoreSignals`]:
+//!   `u_nc`, `u`, and `y_d` where the controller has a reference model);
+//! - whether it has the paper's signals (x̂1, x̂2, θ̂, e1, …), so that the claims of Theorems 1–2
+//!   apply ([`SimController::has_paper_signals`]).
+//!
+//! The recorded columns of a run through this interface ([`ControllerTrace`]) are the common core
+//! `t`, the plant states `x1, x2, …`, `y` (= x1), `r`, `y_d` (where a reference model exists),
+//! `u_nc`, `u`, then the controller's own signals, then `closed`.
+//!
+//! An enum would also do (five kinds, known at compile time); a trait object is used because a
+//! library user can then hand `run::run_controller` a controller of their own.
+
+pub mod adrc;
+pub mod dsc;
+pub mod paper;
+pub mod pid;
+pub mod smc;
+
+use std::path::Path;
+
+use dzctl_core::baseline::{Law, Sampled, SignalSet};
+use dzctl_core::guard::GuardOptions;
+use dzctl_core::{Drive, Fault, FilterPolicy, Inputs, KnownTerms, Mode, ParamError};
+use serde::{Deserialize, Serialize};
+
+use crate::scenario::{Scenario, ScenarioError, StartPolicy};
+
+/// The controllers dzctl has, in the order `--controllers all` runs them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum ControllerName {
+    /// The paper's observer-based adaptive controller with dead-zone Lyapunov functions.
+    Paper,
+    /// PID with anti-windup (`dzctl_core::baseline::pid`).
+    Pid,
+    /// Linear ADRC (`dzctl_core::baseline::adrc`).
+    Adrc,
+    /// Sliding-mode control with a boundary layer (`dzctl_core::baseline::smc`).
+    Smc,
+    /// The paper's design with quadratic Lyapunov functions (`dzctl_core::baseline::dsc`).
+    Dsc,
+}
+
+impl ControllerName {
+    /// Every controller, in report order.
+    pub const ALL: [ControllerName; 5] = [
+        ControllerName::Paper,
+        ControllerName::Pid,
+        ControllerName::Adrc,
+        ControllerName::Smc,
+        ControllerName::Dsc,
+    ];
+
+    /// The name used in files and on the command line.
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ControllerName::Paper => "paper",
+            ControllerName::Pid => "pid",
+            ControllerName::Adrc => "adrc",
+            ControllerName::Smc => "smc",
+            ControllerName::Dsc => "dsc",
+        }
+    }
+
+    /// The controller called `s`, if dzctl has one.
+    #[must_use]
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|c| c.as_str() == s)
+    }
+}
+
+impl std::fmt::Display for ControllerName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// The signals every controller has.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CoreSignals {
+    /// The unsaturated control.
+    pub u_nc: f64,
+    /// The applied input.
+    pub u: f64,
+    /// The reference-model output, for a controller that has one.
+    pub y_d: Option<f64>,
+}
+
+/// One sample of a [`SampledFace`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SampledStep {
+    /// The input to apply until the next sample.
+    pub u: f64,
+    /// The common signals at this sample.
+    pub core: CoreSignals,
+    /// The mode in force.
+    pub mode: Mode,
+    /// The fault of this sample, if any.
+    pub fault: Option<Fault>,
+}
+
+/// The sampled-data face of a controller.
+pub trait SampledFace {
+    /// One sample (the core's `step(x1, r, known, dt)`); the controller's own signals are
+    /// written into `own[..signal_names().len()]`.
+    fn step(&mut self, x1: f64, r: f64, known: KnownTerms, dt: f64, own: &mut [f64])
+        -> SampledStep;
+    /// Switches mode (the core's `set_mode`).
+    ///
+    /// # Errors
+    /// A manual input that is not finite or outside the limits.
+    fn set_mode(&mut self, mode: Mode) -> Result<(), ParamError>;
+    /// The mode in force.
+    fn mode(&self) -> Mode;
+}
+
+/// A controller that a run can integrate with the plant or sample.
+pub trait SimController: Send + Sync {
+    /// The controller's name.
+    fn name(&self) -> &'static str;
+    /// Names of its states, in the order of the state slices.
+    fn state_names(&self) -> &[&'static str];
+    /// Number of states.
+    fn n_states(&self) -> usize {
+        self.state_names().len()
+    }
+    /// Initial states (from the scenario), `n_states()` of them.
+    fn initial_state(&self) -> Vec<f64>;
+    /// Names of its own signals (besides [`CoreSignals`]), in the order `evaluate` writes them.
+    fn signal_names(&self) -> &[&'static str];
+    /// True when it has a reference model (`y_d` is recorded).
+    fn has_reference(&self) -> bool;
+    /// True when it has the paper's signals, so that the claims of Theorems 1–2 apply.
+    fn has_paper_signals(&self) -> bool;
+    /// `(u_min, u_max)`.
+    fn limits(&self) -> (f64, f64);
+    /// The parameters, for reports.
+    fn parameters(&self) -> serde_json::Value;
+    /// The continuous face: writes the states' derivative into `dx` and the own signals into
+    /// `own`, returns the common signals.
+    fn evaluate(
+        &self,
+        x: &[f64],
+        inp: &Inputs,
+        drive: Drive,
+        dx: &mut [f64],
+        own: &mut [f64],
+    ) -> CoreSignals;
+    /// Restarts the controller's own filters at the loop's closure, the input having been `u`.
+    fn start_bumpless(&self, x: &mut [f64], inp: &Inputs, u: f64);
+    /// The sampled face, starting from [`SimController::initial_state`] in `mode`, with its
+    /// filters held (bumpless) or run in manual mode.
+    ///
+    /// # Errors
+    /// Parameters, initial states or the manual input rejected by the core.
+    fn sampled(
+        &self,
+        mode: Mode,
+        manual_filters: FilterPolicy,
+    ) -> Result<Box<dyn SampledFace>, ParamError>;
+}
+
+/// A baseline of `dzctl_core::baseline` as a [`SimController`].
+#[derive(Clone, Debug)]
+pub struct Baseline<L: Law<N>, const N: usize> {
+    name: &'static str,
+    params: L::Params,
+    x0: [f64; N],
+    own: Vec<&'static str>,
+    states: [&'static str; N],
+    /// Index of `y_d` in the law's signal values, if it has a reference model.
+    y_d_index: Option<usize>,
+    parameters: serde_json::Value,
+}
+
+/// Signal names of a baseline that the common core already records.
+const CORE_NAMES: [&str; 6] = ["x1", "y", "r", "y_d", "u_nc", "u"];
+
+/// The baseline's own signal names: its `SignalSet::NAMES` less the core's.
+fn own_names<S: SignalSet>() -> Vec<&'static str> {
+    S::NAMES
+        .iter()
+        .copied()
+        .filter(|n| !CORE_NAMES.contains(n))
+        .collect()
+}
+
+impl<L: Law<N> + 'static, const N: usize> Baseline<L, N> {
+    /// A baseline with validated parameters and initial states.
+    ///
+    /// # Errors
+    /// The core's validation of `params` or of `x0`.
+    pub fn new(
+        name: &'static str,
+        params: L::Params,
+        x0: [f64; N],
+        parameters: serde_json::Value,
+    ) -> Result<Self, ParamError> {
+        L::validate(&params)?;
+        dzctl_core::baseline::validate_state(&L::STATE_NAMES, &x0)?;
+        Ok(Self {
+            name,
+            params,
+            x0,
+            own: own_names::<L::Signals>(),
+            states: L::STATE_NAMES,
+            y_d_index: L::Signals::NAMES.iter().position(|n| *n == "y_d"),
+            parameters,
+        })
+    }
+
+    /// The core parameters.
+    #[must_use]
+    pub fn params(&self) -> &L::Params {
+        &self.params
+    }
+}
+
+/// Splits a law's signal values into the core and the own ones.
+fn split_signals<S: SignalSet>(s: &S, y_d_index: Option<usize>, own: &mut [f64]) -> CoreSignals {
+    let mut all = [0.0; 32];
+    let n = S::NAMES.len().min(all.len());
+    s.write_values(&mut all[..n]);
+    let mut k = 0;
+    for (i, name) in S::NAMES.iter().enumerate().take(n) {
+        if !CORE_NAMES.contains(name) {
+            if let Some(o) = own.get_mut(k) {
+                *o = all[i];
+            }
+            k += 1;
+        }
+    }
+    CoreSignals {
+        u_nc: s.u_nc(),
+        u: s.u(),
+        y_d: y_d_index.map(|i| all[i]),
+    }
+}
+
+impl<L, const N: usize> SimController for Baseline<L, N>
+where
+    L: Law<N> + Send + Sync + 'static,
+    L::Params: Send + Sync,
+{
+    fn name(&self) -> &'static str {
+        self.name
+    }
+    fn state_names(&self) -> &[&'static str] {
+        &self.states
+    }
+    fn initial_state(&self) -> Vec<f64> {
+        self.x0.to_vec()
+    }
+    fn signal_names(&self) -> &[&'static str] {
+        &self.own
+    }
+    fn has_reference(&self) -> bool {
+        self.y_d_index.is_some()
+    }
+    fn has_paper_signals(&self) -> bool {
+        false
+    }
+    fn limits(&self) -> (f64, f64) {
+        L::limits(&self.params)
+    }
+    fn parameters(&self) -> serde_json::Value {
+        self.parameters.clone()
+    }
+    fn evaluate(
+        &self,
+        x: &[f64],
+        inp: &Inputs,
+        drive: Drive,
+        dx: &mut [f64],
+        own: &mut [f64],
+    ) -> CoreSignals {
+        let mut xs = [0.0; N];
+        xs.copy_from_slice(&x[..N]);
+        let (d, s) = L::evaluate(&self.params, &xs, inp, drive);
+        dx[..N].copy_from_slice(&d);
+        split_signals(&s, self.y_d_index, own)
+    }
+    fn start_bumpless(&self, x: &mut [f64], inp: &Inputs, u: f64) {
+        let mut xs = [0.0; N];
+        xs.copy_from_slice(&x[..N]);
+        L::start_bumpless(&self.params, &mut xs, inp, u);
+        x[..N].copy_from_slice(&xs);
+    }
+    fn sampled(
+        &self,
+        mode: Mode,
+        manual_filters: FilterPolicy,
+    ) -> Result<Box<dyn SampledFace>, ParamError> {
+        let opts = GuardOptions {
+            manual_filters,
+            ..GuardOptions::default()
+        };
+        let c = Sampled::<L, N>::new(self.params, self.x0, mode, opts)?;
+        Ok(Box::new(BaselineSampled {
+            c,
+            y_d_index: self.y_d_index,
+        }))
+    }
+}
+
+struct BaselineSampled<L: Law<N>, const N: usize> {
+    c: Sampled<L, N>,
+    y_d_index: Option<usize>,
+}
+
+impl<L: Law<N>, const N: usize> SampledFace for BaselineSampled<L, N> {
+    fn step(
+        &mut self,
+        x1: f64,
+        r: f64,
+        known: KnownTerms,
+        dt: f64,
+        own: &mut [f64],
+    ) -> SampledStep {
+        let out = self.c.step(x1, r, known, dt);
+        let core = split_signals(&out.signals, self.y_d_index, own);
+        SampledStep {
+            u: out.u,
+            core,
+            mode: out.mode,
+            fault: out.fault,
+        }
+    }
+    fn set_mode(&mut self, mode: Mode) -> Result<(), ParamError> {
+        self.c.set_mode(mode)
+    }
+    fn mode(&self) -> Mode {
+        self.c.mode()
+    }
+}
+
+/// The baselines' parameter tables of a scenario file: `[controllers.pid]`, `[controllers.adrc]`,
+/// `[controllers.smc]`, `[controllers.dsc]` (docs/scenarios.md). The input limits are those of
+/// `[controller]`.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllersSpec {
+    /// PID parameters.
+    pub pid: Option<pid::PidSpec>,
+    /// Linear ADRC parameters.
+    pub adrc: Option<adrc::AdrcSpec>,
+    /// Sliding-mode parameters.
+    pub smc: Option<smc::SmcSpec>,
+    /// Quadratic-Lyapunov DSC parameters.
+    pub dsc: Option<dsc::DscSpec>,
+}
+
+impl ControllersSpec {
+    /// True when no table is given.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.pid.is_none() && self.adrc.is_none() && self.smc.is_none() && self.dsc.is_none()
+    }
+
+    /// Checks every table given, by building its controller.
+    ///
+    /// # Errors
+    /// The first invalid field, named `controllers.NAME.FIELD` (the limits as
+    /// `controller.u_min`/`controller.u_max`).
+    pub fn validate(&self, sc: &Scenario) -> Result<(), ScenarioError> {
+        for name in ControllerName::ALL {
+            if name != ControllerName::Paper && self.has(name) {
+                build(sc, name)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// True when the table of `name` is given (always for the paper's controller).
+    #[must_use]
+    pub fn has(&self, name: ControllerName) -> bool {
+        match name {
+            ControllerName::Paper => true,
+            ControllerName::Pid => self.pid.is_some(),
+            ControllerName::Adrc => self.adrc.is_some(),
+            ControllerName::Smc => self.smc.is_some(),
+            ControllerName::Dsc => self.dsc.is_some(),
+        }
+    }
+}
+
+/// The measurement and input at the start: the plant's `x1(t0)`, its known terms, the command
+/// `r(t0)` and the open-loop input (`u_min` without an open-loop phase).
+pub(crate) fn start_point(sc: &Scenario) -> (f64, KnownTerms, f64, f64) {
+    let plant = sc.plant.as_plant();
+    let x = plant.initial_state();
+    let y0 = x[0];
+    let known = plant.known(0.0, &x[..plant.dim()]);
+    let r0 = sc.file.command.prepare().eval(0.0);
+    let u0 = if sc.t_close() > 0.0 {
+        sc.file.open_loop.u
+    } else {
+        sc.params.u_min
+    };
+    (y0, known, r0, u0)
+}
+
+/// The filter policy in manual mode that the scenario's start policy asks for.
+#[must_use]
+pub fn manual_filters(sc: &Scenario) -> FilterPolicy {
+    match sc.file.controller.start {
+        StartPolicy::Bumpless => FilterPolicy::Hold,
+        StartPolicy::FromT0 => FilterPolicy::Run,
+    }
+}
+
+/// A `ScenarioError` for a core parameter error of the table `controllers.<table>`, the field
+/// renamed by `rename` (core name → file name); the limits are `[controller]`'s.
+pub(crate) fn table_error(
+    table: &str,
+    e: &ParamError,
+    rename: &[(&str, &str)],
+) -> ScenarioError {
+    let field = match e.field {
+        "u_min" | "u_max" => format!("controller.{}", e.field),
+        f => {
+            let f = rename
+                .iter()
+                .find(|(core, _)| *core == f)
+                .map_or(f, |(_, file)| file);
+            format!("controllers.{table}.{f}")
+        }
+    };
+    ScenarioError {
+        file: None,
+        field,
+        message: e.to_string(),
+    }
+}
+
+/// The controller `name` of a scenario, built from its table.
+///
+/// # Errors
+/// The table is missing (`controllers.NAME`), or a field is invalid (named).
+pub fn build(sc: &Scenario, name: ControllerName) -> Result<Box<dyn SimController>, ScenarioError> {
+    let specs = &sc.file.controllers;
+    let missing = || ScenarioError {
+        file: None,
+        field: format!("controllers.{name}"),
+        message: format!(
+            "the scenario has no [controllers.{name}] table: the {name} controller's gains must be \
+             given (docs/scenarios.md)"
+        ),
+    };
+    match name {
+        ControllerName::Paper => Ok(Box::new(paper::PaperController::new(sc))),
+        ControllerName::Pid => specs.pid.as_ref().ok_or_else(missing)?.build(sc),
+        ControllerName::Adrc => specs.adrc.as_ref().ok_or_else(missing)?.build(sc),
+        ControllerName::Smc => specs.smc.as_ref().ok_or_else(missing)?.build(sc),
+        ControllerName::Dsc => specs.dsc.as_ref().ok_or_else(missing)?.build(sc),
+    }
+}
+
+/// One recorded instant of a run through [`SimController`].
+#[derive(Clone, Copy, Debug)]
+pub struct ControllerRow<'a> {
+    /// Time.
+    pub t: f64,
+    /// Plant states.
+    pub x: &'a [f64],
+    /// Command r.
+    pub r: f64,
+    /// The common signals.
+    pub core: CoreSignals,
+    /// The controller's own signals, in the order of [`SimController::signal_names`].
+    pub own: &'a [f64],
+    /// The loop is closed.
+    pub closed: bool,
+    /// The row's controller sample was faulty (sampled runs).
+    pub faulty: bool,
+}
+
+/// Receives the rows of a run through [`SimController`], in time order.
+pub trait ControllerSink {
+    /// One row.
+    fn record(&mut self, row: &ControllerRow<'_>);
+}
+
+/// A recorded time series of a run through [`SimController`], column by column.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ControllerTrace {
+    /// Column names: `t`, the plant states, `y`, `r`, `y_d` (if any), `u_nc`, `u`, the
+    /// controller's own signals, `closed`.
+    pub names: Vec<String>,
+    /// Column values.
+    pub columns: Vec<Vec<f64>>,
+    n_plant: usize,
+    has_ref: bool,
+}
+
+impl ControllerTrace {
+    /// An empty trace for a plant with `n_plant` states and the controller `c`.
+    #[must_use]
+    pub fn new(n_plant: usize, c: &dyn SimController) -> Self {
+        let mut names = vec!["t".to_string()];
+        names.extend((1..=n_plant).map(|i| format!("x{i}")));
+        names.extend(["y", "r"].map(String::from));
+        if c.has_reference() {
+            names.push("y_d".into());
+        }
+        names.extend(["u_nc", "u"].map(String::from));
+        names.extend(c.signal_names().iter().map(|s| (*s).to_string()));
+        names.push("closed".into());
+        let columns = vec![Vec::new(); names.len()];
+        Self {
+            names,
+            columns,
+            n_plant,
+            has_ref: c.has_reference(),
+        }
+    }
+
+    /// Number of rows.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.columns.first().map_or(0, Vec::len)
+    }
+
+    /// True when no row was recorded.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The column called `name`.
+    #[must_use]
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .map(|i| self.columns[i].as_slice())
+    }
+
+    /// Writes the trace as CSV with a header row (numbers as `{:e}`, as `timeseries.csv`).
+    ///
+    /// # Errors
+    /// I/O or CSV errors.
+    pub fn write_csv(&self, path: &Path) -> Result<(), csv::Error> {
+        let mut w = csv::Writer::from_path(path)?;
+        w.write_record(&self.names)?;
+        let mut rec = Vec::with_capacity(self.names.len());
+        for i in 0..self.len() {
+            rec.clear();
+            for c in &self.columns {
+                rec.push(format!("{:e}", c[i]));
+            }
+            w.write_record(&rec)?;
+        }
+        w.flush()?;
+        Ok(())
+    }
+}
+
+impl ControllerSink for ControllerTrace {
+    fn record(&mut self, row: &ControllerRow<'_>) {
+        let mut cols = self.columns.iter_mut();
+        let mut push = |v: f64| {
+            if let Some(c) = cols.next() {
+                c.push(v);
+            }
+        };
+        push(row.t);
+        for i in 0..self.n_plant {
+            push(row.x.get(i).copied().unwrap_or(f64::NAN));
+        }
+        push(row.x[0]);
+        push(row.r);
+        if self.has_ref {
+            push(row.core.y_d.unwrap_or(f64::NAN));
+        }
+        push(row.core.u_nc);
+        push(row.core.u);
+        for v in row.own {
+            push(*v);
+        }
+        push(if row.closed { 1.0 } else { 0.0 });
+    }
+}

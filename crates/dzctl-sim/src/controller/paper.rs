@@ -1,0 +1,166 @@
+//! The paper's observer-based adaptive controller with dead-zone Lyapunov functions (eqs. 7, 48,
+//! 54, 58–85) as a [`SimController`]: `dzctl_core::LoopState` is its continuous face,
+//! `dzctl_core::Controller` its sampled face. Its parameters are the scenario's `[observer]` and
+//! `[controller]` sections.
+
+use dzctl_core::{
+    Controller, Drive, FilterPolicy, InitialState, Inputs, KnownTerms, LoopState, Mode, Options,
+    ParamError, Params, Signals, N_STATES,
+};
+
+use super::{CoreSignals, SampledFace, SampledStep, SimController};
+use crate::scenario::Scenario;
+
+/// State names, in the order of `LoopState::to_array`.
+pub const STATE_NAMES: [&str; N_STATES] =
+    ["x1_hat", "x2_hat", "theta1", "theta2", "T1f", "z1", "y_d"];
+
+/// The own signals recorded, in this order (the paper's columns of `timeseries.csv` besides the
+/// common core).
+pub const SIGNAL_NAMES: [&str; 11] = [
+    "x1_hat", "x2_hat", "theta1", "theta2", "e1", "e2", "T1", "T1f", "x2df", "f_v1", "yd_dot",
+];
+
+/// Writes the own signals of `s` in the order of [`SIGNAL_NAMES`].
+fn write_own(s: &Signals, own: &mut [f64]) {
+    let v = [
+        s.x1_hat,
+        s.x2_hat,
+        s.theta_hat[0],
+        s.theta_hat[1],
+        s.e1,
+        s.e2,
+        s.t1,
+        s.t1f,
+        s.x2df,
+        s.f_v1,
+        s.yd_dot,
+    ];
+    let n = own.len().min(v.len());
+    own[..n].copy_from_slice(&v[..n]);
+}
+
+fn core(s: &Signals) -> CoreSignals {
+    CoreSignals {
+        u_nc: s.u_nc,
+        u: s.u,
+        y_d: Some(s.y_d),
+    }
+}
+
+/// The paper's controller with a scenario's parameters and initial states.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PaperController {
+    params: Params,
+    init: InitialState,
+}
+
+impl PaperController {
+    /// The controller of a validated scenario.
+    #[must_use]
+    pub fn new(sc: &Scenario) -> Self {
+        Self {
+            params: sc.params,
+            init: sc.init,
+        }
+    }
+}
+
+impl SimController for PaperController {
+    fn name(&self) -> &'static str {
+        "paper"
+    }
+    fn state_names(&self) -> &[&'static str] {
+        &STATE_NAMES
+    }
+    fn initial_state(&self) -> Vec<f64> {
+        LoopState::from_initial(&self.init).to_array().to_vec()
+    }
+    fn signal_names(&self) -> &[&'static str] {
+        &SIGNAL_NAMES
+    }
+    fn has_reference(&self) -> bool {
+        true
+    }
+    fn has_paper_signals(&self) -> bool {
+        true
+    }
+    fn limits(&self) -> (f64, f64) {
+        (self.params.u_min, self.params.u_max)
+    }
+    fn parameters(&self) -> serde_json::Value {
+        let p = &self.params;
+        serde_json::json!({
+            "eps": p.eps, "k_o": p.k_o, "a_2": p.a_2, "gamma_a": p.gamma_a,
+            "gamma_b": p.gamma_b, "b_m": p.b_m, "k_c1": p.k_c1, "k_c2": p.k_c2,
+            "tau_t1": p.tau_t1, "k_f": p.k_f, "a_m": p.a_m, "f1a_floor": p.f1a_floor,
+            "u_min": p.u_min, "u_max": p.u_max,
+        })
+    }
+    fn evaluate(
+        &self,
+        x: &[f64],
+        inp: &Inputs,
+        drive: Drive,
+        dx: &mut [f64],
+        own: &mut [f64],
+    ) -> CoreSignals {
+        let mut a = [0.0; N_STATES];
+        a.copy_from_slice(&x[..N_STATES]);
+        let (d, s) = LoopState::from_array(&a).evaluate(&self.params, inp, drive);
+        dx[..N_STATES].copy_from_slice(&d.to_array());
+        write_own(&s, own);
+        core(&s)
+    }
+    fn start_bumpless(&self, x: &mut [f64], inp: &Inputs, _u: f64) {
+        let mut a = [0.0; N_STATES];
+        a.copy_from_slice(&x[..N_STATES]);
+        let mut ls = LoopState::from_array(&a);
+        ls.start_bumpless(&self.params, inp.x1, &inp.known);
+        x[..N_STATES].copy_from_slice(&ls.to_array());
+    }
+    fn sampled(
+        &self,
+        mode: Mode,
+        manual_filters: FilterPolicy,
+    ) -> Result<Box<dyn SampledFace>, ParamError> {
+        let opts = Options {
+            manual_filters,
+            ..Options::default()
+        };
+        Ok(Box::new(PaperSampled(Controller::new(
+            self.params,
+            self.init,
+            mode,
+            opts,
+        )?)))
+    }
+}
+
+struct PaperSampled(Controller);
+
+impl SampledFace for PaperSampled {
+    fn step(
+        &mut self,
+        x1: f64,
+        r: f64,
+        known: KnownTerms,
+        dt: f64,
+        own: &mut [f64],
+    ) -> SampledStep {
+        let out = self.0.step(x1, r, known, dt);
+        write_own(&out.signals, own);
+        SampledStep {
+            u: out.u(),
+            core: core(&out.signals),
+            mode: out.mode,
+            fault: out.fault,
+        }
+    }
+    fn set_mode(&mut self, mode: Mode) -> Result<(), ParamError> {
+        self.0.set_mode(mode)
+    }
+    fn mode(&self) -> Mode {
+        self.0.mode()
+    }
+}
