@@ -144,15 +144,16 @@ pub struct Comparison {
     pub controllers: Vec<ControllerResult>,
 }
 
-/// The step times judged by the step metrics: for a command of steps, the loop's closure (the
-/// first set point) and every step after it; none for a smooth command (a ramp or the pH
-/// command of case 2 is not a step, and rise or settling times of it would mean nothing).
+/// The step times judged by the step metrics: for a command of steps, the loop's closure after
+/// an open-loop phase (the loop then jumps onto its first set point) and every step after the
+/// closure; none for a smooth command (a ramp or the pH command of case 2 is not a step, and
+/// rise or settling times of it would mean nothing).
 #[must_use]
 pub fn step_times(sc: &Scenario) -> Vec<f64> {
     match &sc.file.command {
         Command::Steps { steps, .. } => {
             let tc = sc.t_close();
-            let mut v = vec![tc];
+            let mut v = if tc > 0.0 { vec![tc] } else { Vec::new() };
             v.extend(steps.iter().map(|s| s[0]).filter(|&t| t > tc));
             v
         }

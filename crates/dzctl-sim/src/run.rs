@@ -673,12 +673,12 @@ impl OdeSystem for ControllerOde<'_> {
 /// [`RunError::NonFinite`] for a non-finite plant state, `u` or (at a valid sample) `u_nc`.
 fn emit_controller(sink: &mut dyn ControllerSink, row: &ControllerRow<'_>) -> Result<(), RunError> {
     sink.record(row);
-    let bad = plant_nonfinite(row.x).or_else(|| {
-        let mut v = vec![("u", row.core.u)];
-        if !row.faulty {
-            v.push(("u_nc", row.core.u_nc));
-        }
-        v.into_iter().find(|(_, v)| !v.is_finite())
+    let bad = plant_nonfinite(row.x).or(if !row.core.u.is_finite() {
+        Some(("u", row.core.u))
+    } else if !row.faulty && !row.core.u_nc.is_finite() {
+        Some(("u_nc", row.core.u_nc))
+    } else {
+        None
     });
     match bad {
         Some((what, value)) => Err(RunError::NonFinite {
@@ -747,13 +747,8 @@ fn run_controller_continuous(
                 r: cmd.eval(a),
                 known: plant.known(a, &y[..n]),
             };
-            let u = if t_close > 0.0 {
-                sc.file.open_loop.u
-            } else {
-                sc.params.u_min
-            };
             let (_, xc) = y.split_at_mut(n);
-            ctrl.start_bumpless(xc, &inputs, u);
+            ctrl.start_bumpless(xc, &inputs, crate::controller::start_input(sc));
         }
         let (t_lo, t_hi) = plant_window(plant, a, b);
         let ode = ControllerOde {
@@ -873,11 +868,7 @@ fn run_controller_sampled(
     };
     let mode = if t_close > 0.0 || bumpless {
         Mode::Manual {
-            u: if t_close > 0.0 {
-                sc.file.open_loop.u
-            } else {
-                sc.params.u_min
-            },
+            u: crate::controller::start_input(sc),
         }
     } else {
         Mode::Auto

@@ -398,19 +398,27 @@ impl ControllersSpec {
 }
 
 /// The measurement and input at the start: the plant's `x1(t0)`, its known terms, the command
-/// `r(t0)` and the open-loop input (`u_min` without an open-loop phase).
+/// `r(t0)` and the start input ([`start_input`]).
 pub(crate) fn start_point(sc: &Scenario) -> (f64, KnownTerms, f64, f64) {
     let plant = sc.plant.as_plant();
     let x = plant.initial_state();
     let y0 = x[0];
     let known = plant.known(0.0, &x[..plant.dim()]);
     let r0 = sc.file.command.prepare().eval(0.0);
-    let u0 = if sc.t_close() > 0.0 {
+    (y0, known, r0, start_input(sc))
+}
+
+/// The input a baseline starts from (its bumpless start and its states at rest): the open-loop
+/// input when the scenario has an open-loop phase, else 0 clamped to `[u_min, u_max]` (the
+/// plants start at rest with no input; `u_min` would start a PID's integrator, or an ADRC's
+/// disturbance estimate, at a limit). The paper's controller does not use it.
+#[must_use]
+pub fn start_input(sc: &Scenario) -> f64 {
+    if sc.t_close() > 0.0 {
         sc.file.open_loop.u
     } else {
-        sc.params.u_min
-    };
-    (y0, known, r0, u0)
+        0.0_f64.clamp(sc.params.u_min, sc.params.u_max)
+    }
 }
 
 /// The filter policy in manual mode that the scenario's start policy asks for.
