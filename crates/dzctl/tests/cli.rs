@@ -170,3 +170,72 @@ fn every_command_has_help() {
         );
     }
 }
+
+#[test]
+fn compare_writes_every_file_and_names_unknown_controllers() {
+    let out = tmp("compare");
+    let dir = out.join("msd");
+    let o = dzctl()
+        .args(["compare"])
+        .arg(scenario("mass-spring-damper.toml"))
+        .args(["--controllers", "paper,pid", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in [
+        "comparison.json",
+        "comparison.md",
+        "comparison.csv",
+        "overlay.png",
+        "overlay.svg",
+        "paper/timeseries.csv",
+        "pid/timeseries.csv",
+        "manifest.json",
+    ] {
+        assert!(dir.join(f).is_file(), "{f}");
+    }
+    assert_eq!(png_size(&dir.join("overlay.png")), (1600, 1500));
+    // the paper's time series is the one `dzctl run` writes
+    let run_dir = out.join("run");
+    let o = dzctl()
+        .arg("run")
+        .arg(scenario("mass-spring-damper.toml"))
+        .arg("--out")
+        .arg(&run_dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    assert_eq!(
+        std::fs::read(run_dir.join("timeseries.csv")).unwrap(),
+        std::fs::read(dir.join("paper/timeseries.csv")).unwrap()
+    );
+    // an unknown name: exit 2, one line naming it, nothing written
+    let bad = out.join("bad");
+    let o = dzctl()
+        .arg("compare")
+        .arg(scenario("mass-spring-damper.toml"))
+        .args(["--controllers", "pid,lqr", "--out"])
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("`lqr`") && err.contains("--controllers"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(!bad.exists());
+    // a scenario without the baseline's table: exit 2 naming the table and the file
+    let o = dzctl()
+        .arg("compare")
+        .arg(scenario("paper-case1.toml"))
+        .args(["--controllers", "all", "--out"])
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("paper-case1.toml") && err.contains("controllers.pid"),
+        "{err}"
+    );
+}
