@@ -231,10 +231,7 @@ fn performance(
     let pick = |v: &[f64]| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
     let (t, y, r) = (pick(&s.t), pick(&s.y), pick(&s.r));
     let steps = step_metrics(&t, &y, &r, &step_times(sc), &StepConfig::default())?;
-    let mut w = WindowAccumulator::new(WindowConfig::for_limits(
-        sc.params.u_min,
-        sc.params.u_max,
-    ))?;
+    let mut w = WindowAccumulator::new(WindowConfig::for_limits(sc.params.u_min, sc.params.u_max))?;
     for &i in &idx {
         w.push(s.t[i], s.r[i] - s.y[i], s.u[i], Some(s.u_nc[i]))?;
     }
@@ -375,10 +372,12 @@ const WINDOW_COLS: [Col; 8] = [
     ("IAE", |r| r.window.iae),
     ("ISE", |r| r.window.ise),
     ("ITAE", |r| r.window.itae),
-    ("max |e|", |r| r.window.max_abs_error),
+    ("max \\|e\\|", |r| r.window.max_abs_error),
     ("TV(u)", |r| r.window.u_total_variation),
     ("energy ∫u²", |r| r.window.control_energy),
-    ("saturated %", |r| r.window.saturated_fraction.map(|f| 100.0 * f)),
+    ("saturated %", |r| {
+        r.window.saturated_fraction.map(|f| 100.0 * f)
+    }),
     ("u reversals", |r| r.window.u_reversals.map(|n| n as f64)),
 ];
 

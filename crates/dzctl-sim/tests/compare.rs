@@ -86,8 +86,8 @@ fn compare_case2_runs_all_five() {
     // the paper's rows are those of `run` (the CSV `dzctl run` writes, through the same sink)
     let out = tmp("case2-run");
     let csv = out.join("timeseries.csv");
-    let mut sink = dzctl_sim::record::CsvSink::create(&csv, sc.plant.as_plant().extra_names())
-        .unwrap();
+    let mut sink =
+        dzctl_sim::record::CsvSink::create(&csv, sc.plant.as_plant().extra_names()).unwrap();
     run(&sc, &mut sink).unwrap();
     sink.finish().unwrap();
     assert_eq!(
@@ -96,7 +96,10 @@ fn compare_case2_runs_all_five() {
     );
     let paper = &cmp.controllers[0];
     assert!(paper.claims_apply);
-    assert!(paper.claims.iter().all(|c| c.status != Status::NotApplicable));
+    assert!(paper
+        .claims
+        .iter()
+        .all(|c| c.status != Status::NotApplicable));
     assert_eq!(
         paper.claims_holding,
         paper
@@ -148,7 +151,10 @@ fn each_baseline_tracks_case2() {
             .map(|i| (r[i] - y[i]).abs())
             .fold(0.0_f64, f64::max);
         let bound = 1.25 * *paper_worst.get_or_insert(worst);
-        assert!(worst <= bound, "{name}: max |r − y| = {worst:e} > {bound:e}");
+        assert!(
+            worst <= bound,
+            "{name}: max |r − y| = {worst:e} > {bound:e}"
+        );
         let last = t.len() - 1;
         assert!(
             (r[last] - y[last]).abs() < 0.02 * r[last].abs(),
@@ -189,7 +195,10 @@ fn baselines_sampled_face_follows_the_continuous_one() {
 }
 
 fn with(base: &str, table: &str, line: &str) -> String {
-    base.replace(&format!("[controllers.{table}]\n"), &format!("[controllers.{table}]\n{line}\n"))
+    base.replace(
+        &format!("[controllers.{table}]\n"),
+        &format!("[controllers.{table}]\n{line}\n"),
+    )
 }
 
 #[test]

@@ -49,7 +49,11 @@ pub fn run(a: CompareArgs) -> Result<(), CliError> {
     let od = OutputDir::begin(&dir)?;
     crate::warn_stale(&od);
     let pb = crate::spinner();
-    pb.set_message(format!("{}: running {} controllers", sc.file.name, names.len()));
+    pb.set_message(format!(
+        "{}: running {} controllers",
+        sc.file.name,
+        names.len()
+    ));
     let cmp = compare(&sc, &names, od.path()).map_err(|e| match e {
         CompareError::Scenario(mut s) => {
             s.file = Some(source.clone());

@@ -221,7 +221,10 @@ fn compare_writes_every_file_and_names_unknown_controllers() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("`lqr`") && err.contains("--controllers"), "{err}");
+    assert!(
+        err.contains("`lqr`") && err.contains("--controllers"),
+        "{err}"
+    );
     assert_eq!(err.trim().lines().count(), 1, "{err}");
     assert!(!bad.exists());
     // a scenario without the baseline's table: exit 2 naming the table and the file

@@ -432,11 +432,7 @@ pub fn manual_filters(sc: &Scenario) -> FilterPolicy {
 
 /// A `ScenarioError` for a core parameter error of the table `controllers.<table>`, the field
 /// renamed by `rename` (core name → file name); the limits are `[controller]`'s.
-pub(crate) fn table_error(
-    table: &str,
-    e: &ParamError,
-    rename: &[(&str, &str)],
-) -> ScenarioError {
+pub(crate) fn table_error(table: &str, e: &ParamError, rename: &[(&str, &str)]) -> ScenarioError {
     let field = match e.field {
         "u_min" | "u_max" => format!("controller.{}", e.field),
         f => {
