@@ -174,7 +174,14 @@ struct Signals {
 }
 
 impl Signals {
-    fn push(&mut self, t: f64, y: f64, r: f64, u: f64, u_nc: f64, closed: bool, faulty: bool) {
+    fn push(
+        &mut self,
+        t: f64,
+        y: f64,
+        r: f64,
+        (u, u_nc): (f64, f64),
+        (closed, faulty): (bool, bool),
+    ) {
         self.t.push(t);
         self.y.push(y);
         self.r.push(r);
@@ -191,10 +198,8 @@ impl Sink for Signals {
             row.t,
             row.x[0],
             row.r,
-            row.sig.u,
-            row.sig.u_nc,
-            row.closed,
-            row.faulty,
+            (row.sig.u, row.sig.u_nc),
+            (row.closed, row.faulty),
         );
     }
 }
@@ -205,10 +210,8 @@ impl ControllerSink for Signals {
             row.t,
             row.x[0],
             row.r,
-            row.core.u,
-            row.core.u_nc,
-            row.closed,
-            row.faulty,
+            (row.core.u, row.core.u_nc),
+            (row.closed, row.faulty),
         );
     }
 }
@@ -355,7 +358,7 @@ pub fn compare(
 /// A number for a table: 4 significant digits, `–` for a metric that was not evaluated.
 fn g(v: Option<f64>) -> String {
     match v {
-        Some(x) if x == 0.0 => "0".into(),
+        Some(0.0) => "0".into(),
         Some(x) if x.abs() >= 1e-3 && x.abs() < 1e4 => {
             let d = (3 - x.abs().log10().floor() as i32).max(0) as usize;
             format!("{x:.d$}")
@@ -381,7 +384,10 @@ const WINDOW_COLS: [Col; 8] = [
     ("u reversals", |r| r.window.u_reversals.map(|n| n as f64)),
 ];
 
-const STEP_COLS: [(&str, fn(&StepMetrics) -> Option<f64>); 4] = [
+/// The step-metric columns of the Markdown table: header and value.
+type StepCol = (&'static str, fn(&StepMetrics) -> Option<f64>);
+
+const STEP_COLS: [StepCol; 4] = [
     ("rise", |s| s.rise_time),
     ("settling", |s| s.settling_time),
     ("overshoot %", |s| s.overshoot_pct),
