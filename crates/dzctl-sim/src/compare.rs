@@ -71,7 +71,7 @@ pub enum CompareError {
 
 /// A controller name that dzctl does not have.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("unknown controller `{name}` (dzctl has: paper, pid, adrc, smc, dsc, or all)")]
+#[error("unknown controller `{name}` (dzctl has: paper, pid, adrc, smc, dsc)")]
 pub struct UnknownController {
     /// The name given.
     pub name: String,
@@ -254,11 +254,55 @@ fn run_one(
     name: ControllerName,
     dir: &Path,
 ) -> Result<(ControllerResult, Signals), CompareError> {
+    let sub = dir.join(name.as_str());
+    std::fs::create_dir_all(&sub).map_err(|e| write_err(&sub, e))?;
+    run_to(
+        sc,
+        name,
+        &sub.join("timeseries.csv"),
+        format!("{name}/timeseries.csv"),
+    )
+}
+
+/// Runs one controller on `sc` and writes into `dir`: `timeseries.csv` (the common columns and
+/// its own signals; for the paper's controller the columns of `dzctl run`), `result.json` (its
+/// parameters, metrics and claims, as one entry of `comparison.json`) and its figure
+/// `overlay.png`/`overlay.svg` (y with r, u, r − y).
+///
+/// # Errors
+/// As [`compare`].
+pub fn run_and_write(
+    sc: &Scenario,
+    name: ControllerName,
+    dir: &Path,
+) -> Result<ControllerResult, CompareError> {
+    let (res, sig) = run_to(
+        sc,
+        name,
+        &dir.join("timeseries.csv"),
+        "timeseries.csv".into(),
+    )?;
+    let js = dir.join("result.json");
+    let text = serde_json::to_string_pretty(&res).map_err(|e| write_err(&js, e))?;
+    std::fs::write(&js, text).map_err(|e| write_err(&js, e))?;
+    let fig = overlay(sc, &[(res.name, sig)]);
+    for ext in ["png", "svg"] {
+        render_figure(&fig, &dir.join(format!("overlay.{ext}")), (1600, 1500))?;
+    }
+    Ok(res)
+}
+
+/// Runs one controller, writes its time series to `csv`, and returns its results (naming the
+/// series `timeseries`) and signals.
+fn run_to(
+    sc: &Scenario,
+    name: ControllerName,
+    csv: &Path,
+    timeseries: String,
+) -> Result<(ControllerResult, Signals), CompareError> {
     let ctrl = controller::build(sc, name)?;
     let cname = ctrl.name();
-    let sub = dir.join(cname);
-    std::fs::create_dir_all(&sub).map_err(|e| write_err(&sub, e))?;
-    let csv = sub.join("timeseries.csv");
+    let csv = csv.to_path_buf();
     let run_err = |source| CompareError::Run {
         controller: cname,
         source,
@@ -304,7 +348,7 @@ fn run_one(
             claims,
             faults: summary.faults,
             rows: summary.rows,
-            timeseries: format!("{cname}/timeseries.csv"),
+            timeseries,
         },
         signals,
     ))
@@ -349,6 +393,7 @@ pub fn compare(
     let csv = dir.join("comparison.csv");
     std::fs::write(&csv, to_csv(&cmp)).map_err(|e| write_err(&csv, e))?;
     let fig = overlay(sc, &traces);
+    debug_assert_eq!(traces.len(), names.len());
     for ext in ["png", "svg"] {
         render_figure(&fig, &dir.join(format!("overlay.{ext}")), (1600, 1500))?;
     }
@@ -598,7 +643,11 @@ fn overlay(sc: &Scenario, traces: &[(&'static str, Signals)]) -> Figure {
     a.vlines.clone_from(&vl);
     b.vlines.clone_from(&vl);
     Figure {
-        title: format!("{}: controllers compared", sc.file.name),
+        title: if traces.len() == 1 {
+            format!("{}: {} controller", sc.file.name, traces[0].0)
+        } else {
+            format!("{}: controllers compared", sc.file.name)
+        },
         panels: vec![a, b, c],
         columns: 1,
     }

@@ -52,6 +52,11 @@ enum Command {
         /// Use the sampled-data controller with this sample time (zero-order hold).
         #[arg(long)]
         sample_time: Option<f64>,
+        /// The controller: `paper` (the default, the paper's outputs), or a baseline (`pid`,
+        /// `adrc`, `smc`, `dsc`) with its `[controllers.NAME]` table, which writes its time
+        /// series, `result.json` (metrics) and `overlay.{png,svg}`.
+        #[arg(long, default_value = "paper")]
+        controller: String,
     },
     /// Validate a scenario file and print the theorems' condition report.
     Check {
@@ -125,7 +130,20 @@ pub fn warn_stale(od: &OutputDir) {
     }
 }
 
-fn cmd_run(scenario: PathBuf, out: Option<PathBuf>, ts: Option<f64>) -> Result<(), CliError> {
+fn cmd_run(
+    scenario: PathBuf,
+    out: Option<PathBuf>,
+    ts: Option<f64>,
+    controller: &str,
+) -> Result<(), CliError> {
+    let name = dzctl_sim::controller::ControllerName::parse(controller).ok_or_else(|| {
+        CliError::Input(format!(
+            "--controller: {}",
+            dzctl_sim::compare::UnknownController {
+                name: controller.to_string()
+            }
+        ))
+    })?;
     let (mut sc, input) = load_with_hash(&scenario)?;
     let source = scenario.display().to_string();
     if let Some(ts) = ts {
@@ -138,6 +156,9 @@ fn cmd_run(scenario: PathBuf, out: Option<PathBuf>, ts: Option<f64>) -> Result<(
         Some(d) => d,
         None => default_out(&source, "name", &sc.file.name, &sc.file.name)?,
     };
+    if name != dzctl_sim::controller::ControllerName::Paper {
+        return run_baseline(&sc, name, &source, &dir, input);
+    }
     let od = OutputDir::begin(&dir)?;
     warn_stale(&od);
     let pb = spinner();
@@ -187,6 +208,44 @@ fn cmd_run(scenario: PathBuf, out: Option<PathBuf>, ts: Option<f64>) -> Result<(
     Ok(())
 }
 
+/// `dzctl run --controller NAME` for a baseline: its time series, metrics and figure.
+fn run_baseline(
+    sc: &Scenario,
+    name: dzctl_sim::controller::ControllerName,
+    source: &str,
+    dir: &std::path::Path,
+    input: InputFile,
+) -> Result<(), CliError> {
+    dzctl_sim::controller::build(sc, name).map_err(|mut e| {
+        e.file = Some(source.to_string());
+        CliError::Input(e.to_string())
+    })?;
+    let od = OutputDir::begin(dir)?;
+    warn_stale(&od);
+    let pb = spinner();
+    pb.set_message(format!("{}: simulating ({name})", sc.file.name));
+    let r = dzctl_sim::compare::run_and_write(sc, name, od.path())
+        .map_err(|e| CliError::Run(format!("{source}: {e}")))?;
+    pb.finish_and_clear();
+    od.commit(&Provenance {
+        command: "run".into(),
+        args: command_line(),
+        inputs: vec![input],
+    })?;
+    let f = |v: Option<f64>| v.map_or_else(|| "–".to_string(), |x| format!("{x:.4e}"));
+    outln!(
+        "{} ({name}): IAE {}, ISE {}, max |e| {}, TV(u) {}; claims of Theorems 1–2 not \
+         applicable; wrote {}",
+        sc.file.name,
+        f(r.window.iae),
+        f(r.window.ise),
+        f(r.window.max_abs_error),
+        f(r.window.u_total_variation),
+        dir.display()
+    );
+    Ok(())
+}
+
 fn cmd_check(scenario: PathBuf) -> Result<(), CliError> {
     let sc = load(&scenario)?;
     outln!("{}: valid", scenario.display());
@@ -220,7 +279,8 @@ fn main() -> ExitCode {
             scenario,
             out,
             sample_time,
-        } => cmd_run(scenario, out, sample_time),
+            controller,
+        } => cmd_run(scenario, out, sample_time, &controller),
         Command::Check { scenario } => cmd_check(scenario),
         Command::Sweep(a) => sweep_cmd::run(a),
         Command::SweepMerge(a) => sweep_cmd::merge(a),

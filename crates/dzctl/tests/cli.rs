@@ -242,3 +242,41 @@ fn compare_writes_every_file_and_names_unknown_controllers() {
         "{err}"
     );
 }
+
+#[test]
+fn run_with_a_baseline_writes_its_series_and_metrics() {
+    let out = tmp("run-baseline");
+    let dir = out.join("pid");
+    let o = dzctl()
+        .arg("run")
+        .arg(scenario("mass-spring-damper.toml"))
+        .args(["--controller", "pid", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let header = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    let header = header.lines().next().unwrap();
+    assert!(header.starts_with("t,x1,x2,y,r,u_nc,u,"), "{header}");
+    assert!(!header.contains("x1_hat"), "{header}");
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("result.json")).unwrap()).unwrap();
+    assert_eq!(r["name"], "pid");
+    assert_eq!(r["claims_apply"], false);
+    assert!(r["window"]["iae"].as_f64().unwrap() > 0.0);
+    assert!(r["claims"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|c| c["status"] == "not_applicable"));
+    assert_eq!(png_size(&dir.join("overlay.png")), (1600, 1500));
+    let o = dzctl()
+        .arg("run")
+        .arg(scenario("mass-spring-damper.toml"))
+        .args(["--controller", "lqr", "--out"])
+        .arg(out.join("x"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("`lqr`"));
+}
