@@ -475,7 +475,13 @@ pub fn to_markdown(c: &Comparison) -> String {
         "---|".repeat(head.len())
     );
     for r in &c.controllers {
-        let vals: Vec<String> = WINDOW_COLS.iter().map(|(_, f)| g(f(r))).collect();
+        let vals: Vec<String> = WINDOW_COLS
+            .iter()
+            .map(|(h, f)| match (*h, f(r)) {
+                ("u reversals", Some(n)) => format!("{n:.0}"),
+                (_, v) => g(v),
+            })
+            .collect();
         let _ = writeln!(
             s,
             "| {} | {} | {} |",
