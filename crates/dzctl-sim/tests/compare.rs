@@ -223,7 +223,8 @@ fn bad_controller_fields_are_named() {
     let e = Scenario::from_toml_str(&with(MSD, "adrc", "omega = 3.0")).unwrap_err();
     assert!(e.field.contains("controllers.adrc"), "{e}");
     assert!(e.to_string().contains("omega"), "{e}");
-    let text = MSD.replace("k_p = 16.0", "k_p = \"fast\"");
+    let bad = "k_p = \"fast\"";
+    let text = dedup_key(&with(MSD, "pid", bad), "pid", "k_p", bad);
     let e = Scenario::from_toml_str(&text).unwrap_err();
     assert_eq!(e.field, "controllers.pid.k_p", "{e}");
     // a scenario without a table cannot build that baseline, and says which table is missing
