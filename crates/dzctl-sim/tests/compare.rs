@@ -11,6 +11,7 @@ use dzctl_sim::scenario::Scenario;
 
 const CASE2: &str = include_str!("../../../scenarios/paper-case2.toml");
 const MSD: &str = include_str!("../../../scenarios/mass-spring-damper.toml");
+const NOISY: &str = include_str!("../../../scenarios/paper-case2-noisy.toml");
 
 fn tmp(name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("dzctl-compare-{}-{name}", std::process::id()));
@@ -261,4 +262,38 @@ fn controller_lists() {
         [ControllerName::Pid, ControllerName::Paper]
     );
     assert_eq!(parse_controllers("paper,lqr").unwrap_err().name, "lqr");
+}
+
+/// The dead zones' selling point, as `docs/COMPARISON.md` reports it: with sensor noise of 2e-4
+/// mol/L (below ε = 0.003) the paper controller's error is that of the noise-free run within
+/// 1 %, its TV(u) grows less than 10 times, its claims all hold, and its TV(u) is the lowest of
+/// the five controllers, the baselines retuned for the noise included.
+#[test]
+fn noise_inside_the_dead_zones_barely_moves_the_paper_controller() {
+    let clean = Scenario::from_toml_str(CASE2).unwrap();
+    let noisy = Scenario::from_toml_str(NOISY).unwrap();
+    let d0 = tmp("clean");
+    let d1 = tmp("noisy");
+    let a = compare(&clean, &[ControllerName::Paper], &d0).unwrap();
+    let b = compare(&noisy, &ControllerName::ALL, &d1).unwrap();
+    let (p0, p1) = (&a.controllers[0], &b.controllers[0]);
+    let iae = |r: &dzctl_sim::compare::ControllerResult| r.window.iae.unwrap();
+    let tv = |r: &dzctl_sim::compare::ControllerResult| r.window.u_total_variation.unwrap();
+    assert!(
+        (iae(p1) - iae(p0)).abs() < 0.01 * iae(p0),
+        "{} {}",
+        iae(p1),
+        iae(p0)
+    );
+    assert!(tv(p1) < 10.0 * tv(p0), "{} {}", tv(p1), tv(p0));
+    assert_eq!(p1.claims_holding, p1.claims.len());
+    for r in &b.controllers[1..] {
+        assert!(
+            tv(r) > tv(p1),
+            "{}: TV(u) {} <= the paper's {}",
+            r.name,
+            tv(r),
+            tv(p1)
+        );
+    }
 }

@@ -36,6 +36,7 @@ fn shipped_scenarios_are_valid() {
         CASE2,
         include_str!("../../../scenarios/paper-case1-reachable.toml"),
         include_str!("../../../scenarios/mass-spring-damper.toml"),
+        include_str!("../../../scenarios/paper-case2-noisy.toml"),
     ] {
         Scenario::from_toml_str(text).unwrap();
     }
