@@ -198,3 +198,113 @@ fn check_judges_a_constant_f1a_before_any_run() {
         .unwrap();
     assert!(line.contains("unknown until a run"), "{line}");
 }
+
+#[test]
+fn compare_writes_every_file_and_names_unknown_controllers() {
+    let out = tmp("compare");
+    let dir = out.join("msd");
+    let o = dzctl()
+        .args(["compare"])
+        .arg(scenario("mass-spring-damper.toml"))
+        .args(["--controllers", "paper,pid", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in [
+        "comparison.json",
+        "comparison.md",
+        "comparison.csv",
+        "overlay.png",
+        "overlay.svg",
+        "paper/timeseries.csv",
+        "pid/timeseries.csv",
+        "manifest.json",
+    ] {
+        assert!(dir.join(f).is_file(), "{f}");
+    }
+    assert_eq!(png_size(&dir.join("overlay.png")), (1600, 1500));
+    // the paper's time series is the one `dzctl run` writes
+    let run_dir = out.join("run");
+    let o = dzctl()
+        .arg("run")
+        .arg(scenario("mass-spring-damper.toml"))
+        .arg("--out")
+        .arg(&run_dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    assert_eq!(
+        std::fs::read(run_dir.join("timeseries.csv")).unwrap(),
+        std::fs::read(dir.join("paper/timeseries.csv")).unwrap()
+    );
+    // an unknown name: exit 2, one line naming it, nothing written
+    let bad = out.join("bad");
+    let o = dzctl()
+        .arg("compare")
+        .arg(scenario("mass-spring-damper.toml"))
+        .args(["--controllers", "pid,lqr", "--out"])
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("`lqr`") && err.contains("--controllers"),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(!bad.exists());
+    // a scenario without the baseline's table: exit 2 naming the table and the file
+    let o = dzctl()
+        .arg("compare")
+        .arg(scenario("paper-case1.toml"))
+        .args(["--controllers", "all", "--out"])
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("paper-case1.toml") && err.contains("controllers.pid"),
+        "{err}"
+    );
+}
+
+#[test]
+fn run_with_a_baseline_writes_its_series_and_metrics() {
+    let out = tmp("run-baseline");
+    let dir = out.join("pid");
+    let o = dzctl()
+        .arg("run")
+        .arg(scenario("mass-spring-damper.toml"))
+        .args(["--controller", "pid", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let header = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    let header = header.lines().next().unwrap();
+    assert!(header.starts_with("t,x1,x2,y,r,u_nc,u,"), "{header}");
+    assert!(!header.contains("x1_hat"), "{header}");
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("result.json")).unwrap()).unwrap();
+    assert_eq!(r["name"], "pid");
+    assert_eq!(r["claims_apply"], false);
+    assert!(r["window"]["iae"].as_f64().unwrap() > 0.0);
+    assert!(r["claims"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|c| c["status"] == "not_applicable"));
+    assert_eq!(png_size(&dir.join("overlay.png")), (1600, 1500));
+    let o = dzctl()
+        .arg("run")
+        .arg(scenario("mass-spring-damper.toml"))
+        .args(["--controller", "lqr", "--out"])
+        .arg(out.join("x"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("`lqr`"));
+}
