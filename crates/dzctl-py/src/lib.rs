@@ -6,6 +6,7 @@
 //! between Python objects and those types, releases the GIL while Rust works, and maps every
 //! error to a Python exception carrying the one-line message the CLI prints.
 
+mod compare;
 mod controller;
 mod errors;
 mod input;
@@ -22,6 +23,7 @@ fn _dzctl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run::check, m)?)?;
     m.add_function(wrap_pyfunction!(run::load_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(run::reproduce, m)?)?;
+    m.add_function(wrap_pyfunction!(compare::compare, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_fn, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::merge, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::check_sweep, m)?)?;

@@ -9,7 +9,8 @@ Run a scenario (a path, a TOML string or a dict) and get its time series as nump
     r.claims                    # the claims report
     r.figures("out/case2")      # the CLI's figures
 
-Other entry points: ``check``, ``load_scenario``, ``reproduce``, ``sweep`` (with ``client=`` a
+Other entry points: ``check``, ``load_scenario``, ``reproduce``, ``compare`` (every controller
+on one scenario, as ``dzctl compare``), ``sweep`` (with ``client=`` a
 Dask client, shards run as Dask tasks), ``merge``, ``sweep_merge``, and ``Controller`` for a loop
 closed around your own simulator or hardware. Errors are ``DzctlError`` subclasses whose message
 is the CLI's one line. See docs/python.md.
@@ -34,6 +35,7 @@ from ._dzctl import (
     __version__,
     check,
     check_sweep,
+    compare,
     load_scenario,
     merge,
     reproduce,
@@ -55,6 +57,7 @@ __all__ = [
     "__version__",
     "check",
     "check_sweep",
+    "compare",
     "load_scenario",
     "merge",
     "reproduce",

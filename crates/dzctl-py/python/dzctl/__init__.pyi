@@ -16,6 +16,7 @@ from ._dzctl import (
     __version__ as __version__,
     check as check,
     check_sweep as check_sweep,
+    compare as compare,
     load_scenario as load_scenario,
     merge as merge,
     reproduce as reproduce,
