@@ -10,7 +10,7 @@ use rand_distr::{Distribution, Normal};
 
 use crate::command::PreparedCommand;
 use crate::integrate::{integrate_segment, IntegrateError, OdeSystem, SegmentStats, SolverOptions};
-use crate::plant::{rk4_held, true_deltas, Plant, MAX_EXTRAS, MAX_PLANT_STATES};
+use crate::plant::{rk4_held, true_deltas, Plant, MAX_PLANT_STATES};
 use crate::record::{Row, Sink};
 use crate::scenario::{Scenario, StartPolicy};
 
@@ -232,7 +232,8 @@ fn first_nonfinite(x: &[f64], sig: &Signals) -> Option<(&'static str, f64)> {
     .find(|(_, v)| !v.is_finite())
 }
 
-/// Sends one row: the plant's true δ1, δ2 and extras are computed here. `faults` counts the
+/// Sends one row: the plant's true δ1, δ2 and extras are computed here, the extras into
+/// `extras` (one entry per [`Plant::extra_names`], allocated once per run). `faults` counts the
 /// faulty controller samples since the previous row, `faulty` tells whether this row's sample is
 /// one of them.
 ///
@@ -251,13 +252,12 @@ fn emit(
     closed: bool,
     faults: usize,
     faulty: bool,
+    extras: &mut [f64],
 ) -> Result<(), RunError> {
     let plant = sc.plant.as_plant();
     let p = &sc.params;
     let (delta1, delta2) = true_deltas(plant, t, x, sig.u, p.a_2, p.b_m);
-    let mut extras = [0.0; MAX_EXTRAS];
-    let ne = plant.extra_names().len().min(MAX_EXTRAS);
-    plant.extra_values(t, x, &mut extras[..ne]);
+    plant.extra_values(t, x, extras);
     sink.record(&Row {
         t,
         x,
@@ -266,7 +266,7 @@ fn emit(
         delta1,
         delta2,
         neg_f1a: -plant.known(t, x).f_1a,
-        extras: &extras[..ne],
+        extras,
         closed,
         faults,
         faulty,
@@ -330,6 +330,7 @@ fn run_continuous_chunked(
     let snap = 1e-9 * sim.output_dt;
     let wants_rows = sink.wants_rows();
     let mut times = Vec::with_capacity(grid.len().min(chunk));
+    let mut extras = vec![0.0; plant.extra_names().len()];
     let mut summary = RunSummary {
         t_close,
         ..RunSummary::default()
@@ -378,7 +379,7 @@ fn run_continuous_chunked(
         // rows at the segment's start
         while wants_rows && gi < grid.len() && grid.at(gi) <= a + snap && in_segment(grid.at(gi)) {
             let (_, sig, r) = ode.signals(a, &y);
-            emit(sink, sc, a, &y[..n], &sig, r, closed, 0, false)?;
+            emit(sink, sc, a, &y[..n], &sig, r, closed, 0, false, &mut extras)?;
             rows += 1;
             gi += 1;
         }
@@ -396,7 +397,18 @@ fn run_continuous_chunked(
                 let mut bad = None;
                 let s = integrate_segment(&ode, &opts, t0, t1, &mut y, &times, |t, yy| {
                     let (_, sig, r) = ode.signals(t, yy);
-                    if let Err(e) = emit(sink, sc, t, &yy[..n], &sig, r, closed, 0, false) {
+                    if let Err(e) = emit(
+                        sink,
+                        sc,
+                        t,
+                        &yy[..n],
+                        &sig,
+                        r,
+                        closed,
+                        0,
+                        false,
+                        &mut extras,
+                    ) {
                         bad.get_or_insert(e);
                     }
                     rows += 1;
@@ -520,6 +532,7 @@ pub fn run_sampled(sc: &Scenario, ts: f64, sink: &mut dyn Sink) -> Result<RunSum
         ..RunSummary::default()
     };
     let mut faults_since_row = 0usize;
+    let mut extras = vec![0.0; plant.extra_names().len()];
     for k in 0..=samples {
         let grid_t = k as f64 * ts;
         while mark < marks.len() && marks[mark] < grid_t - snap {
@@ -563,6 +576,7 @@ pub fn run_sampled(sc: &Scenario, ts: f64, sink: &mut dyn Sink) -> Result<RunSum
                 closed,
                 faults_since_row,
                 out.fault.is_some(),
+                &mut extras,
             )?;
             faults_since_row = 0;
             summary.rows += 1;

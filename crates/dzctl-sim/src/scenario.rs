@@ -9,11 +9,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::command::Command;
 use crate::integrate::{Method, Tolerances};
-use crate::plant::expression::{ExpressionPlant, ExpressionSpec};
-use crate::plant::reactor::{KnownVolume, VolumeModel};
-use crate::plant::{BatchReactor, MassSpringDamper, Plant};
-use crate::signal::Signal;
-use crate::tagged::{self, tagged_deserialize};
+use crate::plant::PlantError;
+pub use crate::plant::{PlantModel, PlantSpec};
+use crate::tagged;
 
 /// A whole scenario as written in the file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -43,103 +41,6 @@ pub struct ScenarioFile {
     /// Thresholds of the claims report.
     #[serde(default)]
     pub claims: ClaimsSpec,
-}
-
-/// The plant and its parameters (in files: `[plant]` with `kind = "…"` and the variant's fields).
-#[derive(Clone, Debug, PartialEq, Serialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum PlantSpec {
-    /// The batch reactor of eqs. (98)–(101).
-    Reactor {
-        /// τ_v (min).
-        tau_v: f64,
-        /// C̄_bi (mol/L).
-        c_bi_mean: f64,
-        /// A_cbi (relative).
-        a_cbi: f64,
-        /// τ_cbi (min).
-        tau_cbi: f64,
-        /// Initial volume v(t0) (L).
-        v0: f64,
-        /// `integrated` (dv/dt = Q_bf) or `constant`.
-        #[serde(default = "default_volume")]
-        volume: VolumeModel,
-        /// C_im, the known C_bi (defaults to `c_bi_mean`).
-        c_im: Option<f64>,
-        /// v_m, the known volume: a number, or `"plant"` for the plant's volume v(t)
-        /// (defaults to `v0`).
-        v_m: Option<KnownVolume>,
-        /// C_b(t0) = x1(t0) (mol/L).
-        c_b0: f64,
-        /// Q_bf(t0) = x2(t0) (L/min).
-        q_bf0: f64,
-        /// δ_1a(t), added to eq. (98a).
-        #[serde(default = "zero_signal")]
-        delta_1a: Signal,
-        /// δ_2b(t), added to eq. (98c).
-        #[serde(default = "zero_signal")]
-        delta_2b: Signal,
-    },
-    /// A mass–spring–damper (Remark 1).
-    MassSpringDamper {
-        /// Mass (kg).
-        mass: f64,
-        /// Stiffness (N/m), unknown to the controller.
-        stiffness: f64,
-        /// Damping (N·s/m), unknown to the controller.
-        damping: f64,
-        /// External force d(t) (N).
-        #[serde(default = "zero_signal")]
-        disturbance: Signal,
-        /// Initial position (m).
-        x1_0: f64,
-        /// Initial velocity (m/s).
-        x2_0: f64,
-    },
-    /// A plant written as expressions in the file (`docs/scenarios.md`).
-    Expression(ExpressionSpec),
-}
-
-/// The file form of [`PlantSpec`], externally tagged (see [`crate::tagged`]).
-#[derive(Deserialize)]
-#[serde(remote = "PlantSpec", rename_all = "snake_case", deny_unknown_fields)]
-enum PlantSpecDef {
-    Reactor {
-        tau_v: f64,
-        c_bi_mean: f64,
-        a_cbi: f64,
-        tau_cbi: f64,
-        v0: f64,
-        #[serde(default = "default_volume")]
-        volume: VolumeModel,
-        c_im: Option<f64>,
-        v_m: Option<KnownVolume>,
-        c_b0: f64,
-        q_bf0: f64,
-        #[serde(default = "zero_signal")]
-        delta_1a: Signal,
-        #[serde(default = "zero_signal")]
-        delta_2b: Signal,
-    },
-    MassSpringDamper {
-        mass: f64,
-        stiffness: f64,
-        damping: f64,
-        #[serde(default = "zero_signal")]
-        disturbance: Signal,
-        x1_0: f64,
-        x2_0: f64,
-    },
-    Expression(ExpressionSpec),
-}
-
-tagged_deserialize!(PlantSpec, PlantSpecDef, "plant");
-
-fn default_volume() -> VolumeModel {
-    VolumeModel::Integrated
-}
-fn zero_signal() -> Signal {
-    Signal::Zero
 }
 
 /// Observer parameters (Theorem 1) and initial states.
@@ -393,34 +294,23 @@ impl fmt::Display for ScenarioError {
 
 impl std::error::Error for ScenarioError {}
 
+impl From<PlantError> for ScenarioError {
+    /// The plant's field inside `[plant]` becomes the dotted path `plant.<field>`.
+    fn from(e: PlantError) -> Self {
+        let field = if e.field.is_empty() {
+            "plant".to_string()
+        } else {
+            format!("plant.{}", e.field)
+        };
+        serr(field, e.message)
+    }
+}
+
 fn serr(field: impl Into<String>, message: impl Into<String>) -> ScenarioError {
     ScenarioError {
         file: None,
         field: field.into(),
         message: message.into(),
-    }
-}
-
-/// The plant of a scenario, built.
-#[derive(Clone, Debug, PartialEq)]
-pub enum PlantModel {
-    /// Batch reactor.
-    Reactor(BatchReactor),
-    /// Mass–spring–damper.
-    MassSpringDamper(MassSpringDamper),
-    /// A plant written as expressions.
-    Expression(Box<ExpressionPlant>),
-}
-
-impl PlantModel {
-    /// The plant as a trait object.
-    #[must_use]
-    pub fn as_plant(&self) -> &dyn Plant {
-        match self {
-            PlantModel::Reactor(r) => r,
-            PlantModel::MassSpringDamper(m) => m,
-            PlantModel::Expression(e) => e.as_ref(),
-        }
     }
 }
 
@@ -482,7 +372,7 @@ impl Scenario {
     /// # Errors
     /// A [`ScenarioError`] naming the field.
     pub fn from_file(file: ScenarioFile) -> Result<Self, ScenarioError> {
-        let plant = build_plant(&file.plant)?;
+        let plant = file.plant.build()?;
         let o = &file.observer;
         let c = &file.controller;
         let params = Params {
@@ -808,99 +698,5 @@ fn nonneg(field: &str, v: f64) -> Result<(), ScenarioError> {
             field,
             format!("must be a finite number >= 0, got {v}"),
         ))
-    }
-}
-
-fn finite(field: &str, v: f64) -> Result<(), ScenarioError> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(serr(field, format!("must be finite, got {v}")))
-    }
-}
-
-fn signal(field: &str, s: &Signal) -> Result<(), ScenarioError> {
-    s.validate()
-        .map_err(|e| serr(format!("{field}.{}", e.field), e.message))
-}
-
-fn build_plant(spec: &PlantSpec) -> Result<PlantModel, ScenarioError> {
-    match spec {
-        PlantSpec::Reactor {
-            tau_v,
-            c_bi_mean,
-            a_cbi,
-            tau_cbi,
-            v0,
-            volume,
-            c_im,
-            v_m,
-            c_b0,
-            q_bf0,
-            delta_1a,
-            delta_2b,
-        } => {
-            pos("plant.tau_v", *tau_v)?;
-            pos("plant.c_bi_mean", *c_bi_mean)?;
-            finite("plant.a_cbi", *a_cbi)?;
-            if a_cbi.abs() >= 1.0 {
-                return Err(serr(
-                    "plant.a_cbi",
-                    format!("a_cbi = {a_cbi} must satisfy |a_cbi| < 1 (C_bi stays positive)"),
-                ));
-            }
-            pos("plant.tau_cbi", *tau_cbi)?;
-            pos("plant.v0", *v0)?;
-            let c_im = c_im.unwrap_or(*c_bi_mean);
-            pos("plant.c_im", c_im)?;
-            let v_m = v_m.unwrap_or(KnownVolume::Value(*v0));
-            if let KnownVolume::Value(v) = v_m {
-                pos("plant.v_m", v)?;
-            }
-            nonneg("plant.c_b0", *c_b0)?;
-            finite("plant.q_bf0", *q_bf0)?;
-            signal("plant.delta_1a", delta_1a)?;
-            signal("plant.delta_2b", delta_2b)?;
-            Ok(PlantModel::Reactor(BatchReactor {
-                tau_v: *tau_v,
-                c_bi_mean: *c_bi_mean,
-                a_cbi: *a_cbi,
-                tau_cbi: *tau_cbi,
-                c_im,
-                v_m,
-                volume: *volume,
-                c_b0: *c_b0,
-                q_bf0: *q_bf0,
-                v0: *v0,
-                delta_1a: delta_1a.clone(),
-                delta_2b: delta_2b.clone(),
-            }))
-        }
-        PlantSpec::MassSpringDamper {
-            mass,
-            stiffness,
-            damping,
-            disturbance,
-            x1_0,
-            x2_0,
-        } => {
-            pos("plant.mass", *mass)?;
-            finite("plant.stiffness", *stiffness)?;
-            finite("plant.damping", *damping)?;
-            signal("plant.disturbance", disturbance)?;
-            finite("plant.x1_0", *x1_0)?;
-            finite("plant.x2_0", *x2_0)?;
-            Ok(PlantModel::MassSpringDamper(MassSpringDamper {
-                mass: *mass,
-                stiffness: *stiffness,
-                damping: *damping,
-                disturbance: disturbance.clone(),
-                x1_0: *x1_0,
-                x2_0: *x2_0,
-            }))
-        }
-        PlantSpec::Expression(spec) => ExpressionPlant::build(spec)
-            .map(|p| PlantModel::Expression(Box::new(p)))
-            .map_err(|e| serr(e.field, e.message)),
     }
 }

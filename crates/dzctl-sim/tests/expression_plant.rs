@@ -332,6 +332,57 @@ fn too_many_square_switches_are_rejected() {
     assert!(e.message.contains("discontinuities"), "{e}");
 }
 
+/// A plant may record any number of extra columns: 40 outputs (and two further states) are
+/// all recorded, each with its own value, continuous and sampled (there used to be a cap of
+/// 16, and a run kept only the first 16 of a plant's columns).
+#[test]
+fn any_number_of_recorded_columns() {
+    let outputs: Vec<String> = (0..40)
+        .map(|i| format!("o{i:02} = \"{i}*x1 + w\""))
+        .collect();
+    let text = with(
+        "states = [\"x1\", \"x2\"]",
+        "states = [\"x1\", \"x2\", \"w\", \"z\"]",
+    )
+    .replacen("x0 = [0.0, 0.0]", "x0 = [0.0, 0.0, 1.0, 2.0]", 1)
+    .replacen(
+        "rhs = [\"x2\", \"(-k*x1 - c*x2 + u + 0.2*sin(1.3*t))/m\"]",
+        &format!(
+            "rhs = [\"x2\", \"(-k*x1 - c*x2 + u + 0.2*sin(1.3*t))/m\", \"-w\", \"0\"]\n\
+             outputs = {{ {} }}",
+            outputs.join(", ")
+        ),
+        1,
+    );
+    let base = Scenario::from_toml_str(&text).unwrap_or_else(|e| panic!("{e}"));
+    let names = base.plant.as_plant().extra_names();
+    assert_eq!(names.len(), 42, "{names:?}");
+    for sc in [base.clone(), base.with_sample_time(0.01).unwrap()] {
+        let (tr, _) = trace_of(&sc);
+        assert_eq!(
+            tr.names.len(),
+            dzctl_sim::record::column_names(&[]).len() + 42
+        );
+        let x1 = tr.column("x1").unwrap();
+        let w = tr.column("w").unwrap();
+        assert!(tr.column("z").unwrap().iter().all(|&z| z == 2.0));
+        // w = e^{-t}: a live state, not a copy of its initial value
+        let t = tr.column("t").unwrap();
+        let last = t.len() - 1;
+        assert!((w[last] - (-t[last]).exp()).abs() < 1e-3, "{}", w[last]);
+        for i in [0usize, 17, 39] {
+            let col = tr.column(&format!("o{i:02}")).unwrap();
+            for (k, ((&o, &a), &b)) in col.iter().zip(x1).zip(w).enumerate() {
+                let want = f64::from(u32::try_from(i).unwrap()) * a + b;
+                assert!(
+                    (o - want).abs() <= 1e-12 * want.abs().max(1.0),
+                    "o{i:02} row {k}: {o} vs {want}"
+                );
+            }
+        }
+    }
+}
+
 // ---------------------------------------------------------------- switches
 
 /// A further state `w` integrates a square wave of period 2 (a triangle wave, closed form

@@ -97,8 +97,8 @@ fn clean_run_judges_every_claim() {
 #[test]
 fn divergence_is_an_error() {
     let sc = with("mass-spring-damper.toml", |f| {
-        if let dzctl_sim::scenario::PlantSpec::MassSpringDamper { stiffness, .. } = &mut f.plant {
-            *stiffness = 1.0e6;
+        if let dzctl_sim::scenario::PlantSpec::MassSpringDamper(m) = &mut f.plant {
+            m.stiffness = 1.0e6;
         }
         f.simulation.sample_time = Some(0.01);
         f.simulation.plant_max_step = 0.01;

@@ -18,7 +18,8 @@
 use std::collections::BTreeMap;
 use std::sync::{Mutex, OnceLock};
 
-use super::{Plant, Units, MAX_EXTRAS, MAX_PLANT_STATES};
+pub use super::PlantError;
+use super::{check::err as perr, Plant, Units, MAX_PLANT_STATES};
 use crate::expr::{Compiled, Func, Resolver, Switch, Symbol};
 use crate::record::{BASE_COLUMNS, SIGNAL_COLUMNS};
 use dzctl_core::KnownTerms;
@@ -92,19 +93,13 @@ pub struct ExpressionSpec {
     pub units: UnitsSpec,
 }
 
-/// A rejected expression plant: the field (e.g. `plant.rhs[1]`) and what is wrong.
-#[derive(Clone, Debug, PartialEq)]
-pub struct PlantError {
-    /// Dotted path of the field.
-    pub field: String,
-    /// What is wrong, with the value.
-    pub message: String,
-}
-
-fn perr(field: impl Into<String>, message: impl Into<String>) -> PlantError {
-    PlantError {
-        field: field.into(),
-        message: message.into(),
+impl ExpressionSpec {
+    /// Validates and compiles the plant ([`ExpressionPlant::build`]).
+    ///
+    /// # Errors
+    /// As [`ExpressionPlant::build`].
+    pub fn build(&self) -> Result<ExpressionPlant, PlantError> {
+        ExpressionPlant::build(self)
     }
 }
 
@@ -282,7 +277,7 @@ impl ExpressionPlant {
         let n = spec.states.len();
         if n < 2 {
             return Err(perr(
-                "plant.states",
+                "states",
                 format!(
                     "needs at least 2 states (x1 measured, x2 unknown), got {n}: {:?}",
                     spec.states
@@ -291,21 +286,21 @@ impl ExpressionPlant {
         }
         if n > MAX_PLANT_STATES {
             return Err(perr(
-                "plant.states",
+                "states",
                 format!("has {n} states; at most {MAX_PLANT_STATES} are supported"),
             ));
         }
         for (name, v) in &spec.parameters {
-            check_name(&format!("plant.parameters.{name}"), name)?;
+            check_name(&format!("parameters.{name}"), name)?;
             if !v.is_finite() {
                 return Err(perr(
-                    format!("plant.parameters.{name}"),
+                    format!("parameters.{name}"),
                     format!("must be finite, got {v}"),
                 ));
             }
         }
         for (i, s) in spec.states.iter().enumerate() {
-            let field = format!("plant.states[{i}]");
+            let field = format!("states[{i}]");
             check_name(&field, s)?;
             if spec.states[..i].contains(s) {
                 return Err(perr(field, format!("state `{s}` is named twice")));
@@ -319,26 +314,23 @@ impl ExpressionPlant {
         }
         if spec.x0.len() != n {
             return Err(perr(
-                "plant.x0",
+                "x0",
                 format!("has {} entries but states has {n}", spec.x0.len()),
             ));
         }
         for (i, v) in spec.x0.iter().enumerate() {
             if !v.is_finite() {
-                return Err(perr(
-                    format!("plant.x0[{i}]"),
-                    format!("must be finite, got {v}"),
-                ));
+                return Err(perr(format!("x0[{i}]"), format!("must be finite, got {v}")));
             }
         }
         if spec.rhs.len() != n {
             return Err(perr(
-                "plant.rhs",
+                "rhs",
                 format!("has {} entries but states has {n}", spec.rhs.len()),
             ));
         }
         for (i, m) in spec.measured.iter().enumerate() {
-            let field = format!("plant.measured[{i}]");
+            let field = format!("measured[{i}]");
             match spec.states.iter().position(|s| s == m) {
                 None => {
                     return Err(perr(
@@ -365,16 +357,16 @@ impl ExpressionPlant {
             .rhs
             .iter()
             .enumerate()
-            .map(|(i, e)| compile(spec, Context::Rhs, &format!("plant.rhs[{i}]"), e))
+            .map(|(i, e)| compile(spec, Context::Rhs, &format!("rhs[{i}]"), e))
             .collect::<Result<Vec<_>, _>>()?;
         let k = &spec.known;
-        let f_1a = compile(spec, Context::Known, "plant.known.f_1a", &k.f_1a)?;
-        let f_1b = compile(spec, Context::Known, "plant.known.f_1b", &k.f_1b)?;
-        let f_2c = compile(spec, Context::Known, "plant.known.f_2c", &k.f_2c)?;
+        let f_1a = compile(spec, Context::Known, "known.f_1a", &k.f_1a)?;
+        let f_1b = compile(spec, Context::Known, "known.f_1b", &k.f_1b)?;
+        let f_2c = compile(spec, Context::Known, "known.f_2c", &k.f_2c)?;
         let mut names: Vec<&'static str> = spec.states[2..].iter().map(|s| intern(s)).collect();
         let mut outputs = Vec::new();
         for (name, e) in &spec.outputs {
-            let field = format!("plant.outputs.{name}");
+            let field = format!("outputs.{name}");
             check_name(&field, name)?;
             if spec.states.contains(name) || spec.parameters.contains_key(name) {
                 return Err(perr(
@@ -388,20 +380,10 @@ impl ExpressionPlant {
         for name in &names {
             if BASE_COLUMNS.contains(name) || SIGNAL_COLUMNS.contains(name) {
                 return Err(perr(
-                    "plant.states",
+                    "states",
                     format!("`{name}` would repeat a recorded column of the same name"),
                 ));
             }
-        }
-        if names.len() > MAX_EXTRAS {
-            return Err(perr(
-                "plant.outputs",
-                format!(
-                    "{} recorded columns (states from the third on and outputs); at most \
-                     {MAX_EXTRAS}",
-                    names.len()
-                ),
-            ));
         }
         let u = &spec.units;
         let units = Units {
@@ -441,7 +423,7 @@ impl ExpressionPlant {
         for (i, c) in self.rhs.iter().enumerate() {
             let r = c.eval(&v);
             if !r.is_finite() {
-                return Err(bad(format!("plant.rhs[{i}]"), &spec.rhs[i], r));
+                return Err(bad(format!("rhs[{i}]"), &spec.rhs[i], r));
             }
         }
         let k = &spec.known;
@@ -452,13 +434,13 @@ impl ExpressionPlant {
         ] {
             let r = c.eval(&v);
             if !r.is_finite() {
-                return Err(bad(format!("plant.known.{name}"), text, r));
+                return Err(bad(format!("known.{name}"), text, r));
             }
         }
         for ((name, text), c) in spec.outputs.iter().zip(&self.outputs) {
             let r = c.eval(&v);
             if !r.is_finite() {
-                return Err(bad(format!("plant.outputs.{name}"), text, r));
+                return Err(bad(format!("outputs.{name}"), text, r));
             }
         }
         Ok(())

@@ -1,7 +1,18 @@
 //! Plants of the form of Model (1)/(4): their true dynamics and, separately, the *known* terms
 //! the observer and controller may use.
+//!
+//! Each plant module owns its whole description: the scenario spec (`[plant]` with
+//! `kind = "…"`, a serde struct that denies unknown fields), its validation and builder
+//! (`XxxSpec::build`, errors naming the field), and its [`Plant`] impl. The registry at the end
+//! of this file ([`PlantSpec`], [`PlantModel`]) holds one line per plant; adding a plant is its
+//! module, its `pub mod` line and its registry line (`docs/adding-a-plant.md`).
+
+use std::fmt;
 
 use dzctl_core::KnownTerms;
+use serde::{Deserialize, Serialize};
+
+use crate::signal::Signal;
 
 pub mod expression;
 pub mod msd;
@@ -14,10 +25,6 @@ pub use reactor::BatchReactor;
 /// Largest plant state dimension supported by the simulator; a plant with more states is
 /// rejected when the scenario is validated.
 pub const MAX_PLANT_STATES: usize = 16;
-
-/// Most extra recorded columns a plant may have; a plant with more is rejected when the
-/// scenario is validated.
-pub const MAX_EXTRAS: usize = 16;
 
 /// A plant: true dynamics `dx/dt = f(t, x, u)` and the model terms known to the controller.
 ///
@@ -37,11 +44,13 @@ pub trait Plant: Sync {
     /// the reactor's integrated volume with `v_m = "plant"`); never `x[1]`, the unknown state
     /// of Model (1). The expression plant enforces this when its expressions are compiled.
     fn known(&self, t: f64, x: &[f64]) -> KnownTerms;
-    /// Names of the extra recorded columns (e.g. `v`), at most [`MAX_EXTRAS`].
+    /// Names of the extra recorded columns (e.g. `v`), any number: a run records all of them
+    /// (its row buffer is sized from this list once per run).
     fn extra_names(&self) -> &'static [&'static str] {
         &[]
     }
-    /// Values of the extra columns, same order as [`Plant::extra_names`].
+    /// Values of the extra columns, same order as [`Plant::extra_names`]; `out` has exactly
+    /// `extra_names().len()` entries.
     fn extra_values(&self, _t: f64, _x: &[f64], _out: &mut [f64]) {}
     /// Times in `[0, horizon]` where the plant's forcing or its slope is discontinuous
     /// (integration stops there). The horizon bounds the list: a square wave switches
@@ -129,4 +138,169 @@ pub fn rk4_held(plant: &dyn Plant, t: f64, x: &mut [f64], u: f64, h: f64) {
     for i in 0..n {
         x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     }
+}
+
+/// A rejected plant description: the field inside `[plant]` (e.g. `tau_v`, `rhs[1]`; empty for
+/// the table as a whole) and what is wrong, with the value. A scenario reports it as
+/// `plant.<field>`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct PlantError {
+    /// Dotted path of the field inside the plant table.
+    pub field: String,
+    /// What is wrong, with the value.
+    pub message: String,
+}
+
+impl fmt::Display for PlantError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.field.is_empty() {
+            write!(f, "plant: {}", self.message)
+        } else {
+            write!(f, "plant.{}: {}", self.field, self.message)
+        }
+    }
+}
+
+impl std::error::Error for PlantError {}
+
+/// Field checks shared by the plants' builders; each error names the field and the value.
+pub mod check {
+    use super::PlantError;
+    use crate::signal::Signal;
+
+    /// An error for `field`.
+    pub fn err(field: impl Into<String>, message: impl Into<String>) -> PlantError {
+        PlantError {
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+
+    /// `v` is finite and > 0.
+    ///
+    /// # Errors
+    /// Otherwise, naming `field` and `v`.
+    pub fn positive(field: &str, v: f64) -> Result<(), PlantError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(err(field, format!("must be a finite number > 0, got {v}")))
+        }
+    }
+
+    /// `v` is finite and ≥ 0.
+    ///
+    /// # Errors
+    /// Otherwise, naming `field` and `v`.
+    pub fn nonneg(field: &str, v: f64) -> Result<(), PlantError> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(())
+        } else {
+            Err(err(field, format!("must be a finite number >= 0, got {v}")))
+        }
+    }
+
+    /// `v` is finite.
+    ///
+    /// # Errors
+    /// Otherwise, naming `field` and `v`.
+    pub fn finite(field: &str, v: f64) -> Result<(), PlantError> {
+        if v.is_finite() {
+            Ok(())
+        } else {
+            Err(err(field, format!("must be finite, got {v}")))
+        }
+    }
+
+    /// The signal's numbers ([`Signal::validate`]), errors named `field.<inner field>`.
+    ///
+    /// # Errors
+    /// The signal's first bad field.
+    pub fn signal(field: &str, s: &Signal) -> Result<(), PlantError> {
+        s.validate()
+            .map_err(|e| err(format!("{field}.{}", e.field), e.message))
+    }
+}
+
+/// The zero signal, the default of the plants' optional forcing fields.
+pub(crate) fn zero_signal() -> Signal {
+    Signal::Zero
+}
+
+/// Checks what the runner relies on of every built plant: 2 to [`MAX_PLANT_STATES`] states.
+fn checked<P: Plant>(p: P) -> Result<P, PlantError> {
+    let n = p.dim();
+    if (2..=MAX_PLANT_STATES).contains(&n) {
+        Ok(p)
+    } else {
+        Err(check::err(
+            "",
+            format!("has {n} states; a plant of Model (1) has 2 to {MAX_PLANT_STATES}"),
+        ))
+    }
+}
+
+/// Generates the registry from one line per plant: `Variant(module::Spec) => module::Plant`.
+/// The variant's name in snake case is the file's `kind`; the spec's `build` validates and
+/// builds the plant.
+macro_rules! plants {
+    ($( $(#[$doc:meta])* $variant:ident($spec:ty) => $model:ty, )+) => {
+        /// The plant and its parameters (in files: `[plant]` with `kind = "…"` and the plant's
+        /// fields); one variant per plant kind, around the plant module's own spec.
+        #[derive(Clone, Debug, PartialEq, Serialize)]
+        #[serde(tag = "kind", rename_all = "snake_case")]
+        #[non_exhaustive]
+        pub enum PlantSpec {
+            $( $(#[$doc])* $variant($spec), )+
+        }
+
+        /// The file form of [`PlantSpec`], externally tagged (see `crate::tagged`).
+        #[derive(Deserialize)]
+        #[serde(remote = "PlantSpec", rename_all = "snake_case", deny_unknown_fields)]
+        enum PlantSpecDef {
+            $( $variant($spec), )+
+        }
+
+        crate::tagged::tagged_deserialize!(PlantSpec, PlantSpecDef, "plant");
+
+        /// The plant of a scenario, built. One scenario holds one, so the variants are not
+        /// boxed (the expression plant is a few hundred bytes larger than the others).
+        #[derive(Clone, Debug, PartialEq)]
+        #[non_exhaustive]
+        #[allow(clippy::large_enum_variant)]
+        pub enum PlantModel {
+            $( $(#[$doc])* $variant($model), )+
+        }
+
+        impl PlantSpec {
+            /// Validates the spec and builds the plant.
+            ///
+            /// # Errors
+            /// The plant's [`PlantError`], naming the field inside `[plant]`.
+            pub fn build(&self) -> Result<PlantModel, PlantError> {
+                match self {
+                    $( PlantSpec::$variant(s) => checked(s.build()?).map(PlantModel::$variant), )+
+                }
+            }
+        }
+
+        impl PlantModel {
+            /// The plant as a trait object.
+            #[must_use]
+            pub fn as_plant(&self) -> &dyn Plant {
+                match self {
+                    $( PlantModel::$variant(p) => p, )+
+                }
+            }
+        }
+    };
+}
+
+plants! {
+    /// The batch reactor of eqs. (98)–(101).
+    Reactor(reactor::ReactorSpec) => BatchReactor,
+    /// A mass–spring–damper (Remark 1 (ii)).
+    MassSpringDamper(msd::MassSpringDamperSpec) => MassSpringDamper,
+    /// A plant written as expressions in the file (`docs/scenarios.md`).
+    Expression(expression::ExpressionSpec) => ExpressionPlant,
 }

@@ -1,8 +1,53 @@
 //! A mass–spring–damper (Remark 1 (ii)): x1 position, x2 velocity.
 
-use super::{Plant, Units, MAX_PLANT_STATES};
+use super::check::{finite, positive, signal};
+use super::{zero_signal, Plant, PlantError, Units, MAX_PLANT_STATES};
 use crate::signal::Signal;
 use dzctl_core::KnownTerms;
+use serde::{Deserialize, Serialize};
+
+/// `[plant]` with `kind = "mass_spring_damper"`, as written in the file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MassSpringDamperSpec {
+    /// Mass m (kg); b = 1/m.
+    pub mass: f64,
+    /// Stiffness k (N/m), unknown to the controller.
+    pub stiffness: f64,
+    /// Damping c (N·s/m), unknown to the controller.
+    pub damping: f64,
+    /// External force d(t) (N).
+    #[serde(default = "zero_signal")]
+    pub disturbance: Signal,
+    /// Initial position (m).
+    pub x1_0: f64,
+    /// Initial velocity (m/s).
+    pub x2_0: f64,
+}
+
+impl MassSpringDamperSpec {
+    /// Validates the fields and builds the plant.
+    ///
+    /// # Errors
+    /// A [`PlantError`] naming the field: a mass not finite and positive, a non-finite
+    /// stiffness, damping or initial state, or a bad disturbance signal.
+    pub fn build(&self) -> Result<MassSpringDamper, PlantError> {
+        positive("mass", self.mass)?;
+        finite("stiffness", self.stiffness)?;
+        finite("damping", self.damping)?;
+        signal("disturbance", &self.disturbance)?;
+        finite("x1_0", self.x1_0)?;
+        finite("x2_0", self.x2_0)?;
+        Ok(MassSpringDamper {
+            mass: self.mass,
+            stiffness: self.stiffness,
+            damping: self.damping,
+            disturbance: self.disturbance.clone(),
+            x1_0: self.x1_0,
+            x2_0: self.x2_0,
+        })
+    }
+}
 
 /// `m dx2/dt = −k x1 − c x2 + u + d(t)`, `dx1/dt = x2`.
 ///

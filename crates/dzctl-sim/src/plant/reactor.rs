@@ -1,6 +1,7 @@
 //! The stirred batch reactor of Section 5, eqs. (98)–(101).
 
-use super::{Plant, Units, MAX_PLANT_STATES};
+use super::check::{err, finite, nonneg, positive, signal};
+use super::{zero_signal, Plant, PlantError, Units, MAX_PLANT_STATES};
 use crate::signal::Signal;
 use dzctl_core::KnownTerms;
 use serde::{Deserialize, Serialize};
@@ -62,6 +63,93 @@ impl<'de> Deserialize<'de> for KnownVolume {
             }
         }
         d.deserialize_any(V)
+    }
+}
+
+/// `[plant]` with `kind = "reactor"`: the batch reactor of eqs. (98)–(101) as written in the file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReactorSpec {
+    /// τ_v (min), the valve time constant of eq. (98c).
+    pub tau_v: f64,
+    /// C̄_bi (mol/L), the mean influent base concentration.
+    pub c_bi_mean: f64,
+    /// A_cbi (relative), amplitude of the influent oscillation; |A_cbi| < 1.
+    pub a_cbi: f64,
+    /// τ_cbi (min), period of the influent oscillation.
+    pub tau_cbi: f64,
+    /// Initial volume v(t0) (L).
+    pub v0: f64,
+    /// `integrated` (dv/dt = Q_bf, eq. 98b) or `constant`.
+    #[serde(default = "default_volume")]
+    pub volume: VolumeModel,
+    /// C_im, the known C_bi of eq. (100) (defaults to `c_bi_mean`).
+    pub c_im: Option<f64>,
+    /// v_m, the known volume of eq. (100): a number, or `"plant"` for the plant's volume v(t)
+    /// (defaults to `v0`).
+    pub v_m: Option<KnownVolume>,
+    /// C_b(t0) = x1(t0) (mol/L).
+    pub c_b0: f64,
+    /// Q_bf(t0) = x2(t0) (L/min).
+    pub q_bf0: f64,
+    /// δ_1a(t), added to eq. (98a).
+    #[serde(default = "zero_signal")]
+    pub delta_1a: Signal,
+    /// δ_2b(t), added to eq. (98c).
+    #[serde(default = "zero_signal")]
+    pub delta_2b: Signal,
+}
+
+fn default_volume() -> VolumeModel {
+    VolumeModel::Integrated
+}
+
+impl ReactorSpec {
+    /// Validates the fields and builds the reactor.
+    ///
+    /// # Errors
+    /// A [`PlantError`] naming the field: τ_v, C̄_bi, τ_cbi, v0, C_im or a constant v_m not
+    /// finite and positive, |A_cbi| ≥ 1 (C_bi would not stay positive), C_b(t0) negative,
+    /// Q_bf(t0) not finite, or a bad δ signal.
+    pub fn build(&self) -> Result<BatchReactor, PlantError> {
+        positive("tau_v", self.tau_v)?;
+        positive("c_bi_mean", self.c_bi_mean)?;
+        finite("a_cbi", self.a_cbi)?;
+        if self.a_cbi.abs() >= 1.0 {
+            return Err(err(
+                "a_cbi",
+                format!(
+                    "a_cbi = {} must satisfy |a_cbi| < 1 (C_bi stays positive)",
+                    self.a_cbi
+                ),
+            ));
+        }
+        positive("tau_cbi", self.tau_cbi)?;
+        positive("v0", self.v0)?;
+        let c_im = self.c_im.unwrap_or(self.c_bi_mean);
+        positive("c_im", c_im)?;
+        let v_m = self.v_m.unwrap_or(KnownVolume::Value(self.v0));
+        if let KnownVolume::Value(v) = v_m {
+            positive("v_m", v)?;
+        }
+        nonneg("c_b0", self.c_b0)?;
+        finite("q_bf0", self.q_bf0)?;
+        signal("delta_1a", &self.delta_1a)?;
+        signal("delta_2b", &self.delta_2b)?;
+        Ok(BatchReactor {
+            tau_v: self.tau_v,
+            c_bi_mean: self.c_bi_mean,
+            a_cbi: self.a_cbi,
+            tau_cbi: self.tau_cbi,
+            c_im,
+            v_m,
+            volume: self.volume,
+            c_b0: self.c_b0,
+            q_bf0: self.q_bf0,
+            v0: self.v0,
+            delta_1a: self.delta_1a.clone(),
+            delta_2b: self.delta_2b.clone(),
+        })
     }
 }
 
