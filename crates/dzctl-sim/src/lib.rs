@@ -3,7 +3,7 @@
 //!
 //! | module | what |
 //! |---|---|
-//! | [`plant`] | plants of Model (1), each module owning its spec, validation and builder: the batch reactor (eqs. 98–101), a mass–spring–damper, plants written as expressions |
+//! | [`plant`] | plants of Model (1), each module owning its spec, validation and builder: the batch reactor (eqs. 98–101), a mass–spring–damper, a DC motor's angle, plants written as expressions |
 //! | [`expr`] | the expression language of scenario files |
 //! | [`signal`], [`command`], [`ph`] | time signals, the command r(t), Appendix A's pH model |
 //! | [`scenario`] | TOML scenario files and their validation |

@@ -15,6 +15,7 @@ use serde::{Deserialize, Serialize};
 use crate::signal::Signal;
 
 pub mod expression;
+pub mod motor;
 pub mod msd;
 pub mod reactor;
 
@@ -303,4 +304,6 @@ plants! {
     MassSpringDamper(msd::MassSpringDamperSpec) => MassSpringDamper,
     /// A plant written as expressions in the file (`docs/scenarios.md`).
     Expression(expression::ExpressionSpec) => ExpressionPlant,
+    /// A DC motor's shaft angle, its speed lagging the voltage (`plant/motor.rs`).
+    MotorPosition(motor::MotorPositionSpec) => motor::MotorPosition,
 }
