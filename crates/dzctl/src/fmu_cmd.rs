@@ -99,7 +99,7 @@ pub fn run(a: ExportFmuArgs) -> Result<(), CliError> {
         dzctl_fmu::FmuError::MissingBinary(_) => CliError::Input(e.to_string()),
         other => CliError::Run(other.to_string()),
     })?;
-    println!(
+    outln!(
         "{}: wrote FMI 2.0 co-simulation FMU {} (model {name}, binary {})",
         sc.file.name,
         a.out.display(),

@@ -1,6 +1,10 @@
 //! `dzctl export-fmu` end to end: the archive is written from the scenario, and a missing FMU
 //! binary is an input error (exit code 2) naming the cargo command that builds it.
 
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -58,4 +62,30 @@ fn a_missing_fmu_binary_is_an_input_error_naming_the_build_command() {
         "{e}"
     );
     assert!(!d.join("x.fmu").exists());
+}
+
+/// With stdout closed (`dzctl export-fmu … | head -0`) the archive is still written and the
+/// command exits 0 without a panic (its report line used `println!`, which panics on EPIPE).
+#[test]
+fn export_fmu_with_a_closed_stdout_ends_quietly() {
+    let d = tmp("closed");
+    let bin = d.join("libfake.so");
+    std::fs::write(&bin, b"stand-in for the FMU binary").unwrap();
+    let out = d.join("case2.fmu");
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let o = Command::new(env!("CARGO_BIN_EXE_dzctl"))
+        .arg("export-fmu")
+        .arg(case2())
+        .arg("--out")
+        .arg(&out)
+        .arg("--binary")
+        .arg(&bin)
+        .stdout(writer)
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!e.contains("panicked"), "{e}");
+    assert_eq!(o.status.code(), Some(0), "{e}");
+    assert!(std::fs::metadata(&out).unwrap().len() > 0);
 }
