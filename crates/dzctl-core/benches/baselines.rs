@@ -9,6 +9,10 @@
 //!
 //! Run with `cargo bench -p dzctl-core --bench baselines`; results are in `docs/PERFORMANCE.md`.
 
+// Bench code: its setup fails by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 use std::hint::black_box;
 use std::time::Duration;
 

@@ -11,6 +11,10 @@
 //! Parameters are Table 1, case 1 (as in `scenarios/paper-case1.toml`). Run with
 //! `cargo bench -p dzctl-core --bench controller`; results are in `docs/PERFORMANCE.md`.
 
+// Bench code: its setup fails by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 use std::hint::black_box;
 use std::time::Duration;
 

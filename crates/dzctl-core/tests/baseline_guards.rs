@@ -2,6 +2,10 @@
 //! non-finite sample times, mode switches. The output must always be finite and within the
 //! limits, every non-finite sample flagged as a fault, and the controller usable afterwards.
 
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 use dzctl_core::baseline::{adrc, dsc, pid, smc, Law, Sampled, SignalSet};
 use dzctl_core::guard::GuardOptions;
 use dzctl_core::{Fault, KnownTerms, Mode};

@@ -2,6 +2,10 @@
 //! reaching-time estimate, staying in it, tracking within the layer's bound, the reactor, guards
 //! and parameter validation.
 
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 mod baseline_common;
 
 use baseline_common::{max_abs, run_continuous, run_sampled, Msd, Plant, Reactor};

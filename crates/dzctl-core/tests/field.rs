@@ -5,6 +5,10 @@
 //! `cargo test -p dzctl-core --release --test field -- --nocapture` prints the numbers quoted in
 //! docs/RELIABILITY.md ("The controller in the field").
 
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 mod common;
 
 use common::{case2, zero_init, Reactor};

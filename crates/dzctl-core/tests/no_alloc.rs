@@ -8,6 +8,10 @@
 //! counted: inputs are prepared before it, and nothing inside it formats, prints or collects.
 //! The file runs without the test harness, so no other thread allocates while the region is open.
 
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 mod common;
 
 use std::alloc::System;

@@ -3,6 +3,10 @@
 //! thousands of calls each, under a counting global allocator — the pattern of `no_alloc.rs`
 //! (runs without the test harness, so no other thread allocates while the region is open).
 
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 use std::alloc::System;
 use std::hint::black_box;
 

@@ -1,6 +1,10 @@
 //! Parameter and initial-state validation, and the report of the theorems' sufficient
 //! conditions (eqs. 90, 96, and the division by −f_1a in eq. 67).
 
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 mod common;
 
 use common::{case2, zero_init};

@@ -1,6 +1,10 @@
 //! The sampled-data face, `Controller::step`: convergence to the continuous-time equations,
 //! boundedness for sample times far above τ_T1, guards against bad samples, and mode switching.
 
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 mod common;
 
 use common::{case2, closed_loop, orders, pack, rk4, unpack, zero_init, Reactor, N_CL};

@@ -27,6 +27,8 @@
 //! All functions are thread-compatible: one handle must not be used from two threads at once;
 //! distinct handles are independent.
 #![cfg_attr(not(feature = "std"), no_std)]
+// The C entry points (the workspace denies unsafe code elsewhere).
+#![allow(unsafe_code)]
 
 use core::ffi::c_char;
 use core::mem::{align_of, size_of};

@@ -1,5 +1,8 @@
 //! The C ABI through its Rust declarations: it computes what `dzctl_core::Controller` computes,
 //! bit for bit, and bad input gets the status and the field it must.
+
+// It calls the C entry points it tests.
+#![allow(unsafe_code)]
 #![allow(clippy::result_large_err)] // the error is the C struct itself, as C callers get it
 
 use std::ffi::CStr;

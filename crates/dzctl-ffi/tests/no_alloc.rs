@@ -2,6 +2,12 @@
 //! counting global allocator (the core's `no_alloc` test does the same for `Controller::step`).
 //! Runs without the test harness, so no other thread allocates while the region is open.
 
+// It calls the C entry points it tests.
+#![allow(unsafe_code)]
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 use std::alloc::System;
 use std::hint::black_box;
 use std::ptr;

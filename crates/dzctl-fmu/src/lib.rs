@@ -20,6 +20,9 @@
 //! `[t_k, t_{k+1}]` when it reads it right after the step (as a plant written around the FMU
 //! does), and one step later when it couples two FMUs Jacobi-style.
 
+// The FMI 2.0 C entry points (the workspace denies unsafe code elsewhere).
+#![allow(unsafe_code)]
+
 use std::fmt;
 use std::fmt::Write as _;
 use std::io::Write as _;

@@ -1,6 +1,12 @@
 //! The FMI entry points in-process: the FMU computes what `dzctl_core::Controller` computes, bit
 //! for bit; parameters are validated; the archive holds what the model description promises.
 
+// It calls the C entry points it tests.
+#![allow(unsafe_code)]
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 use std::ffi::{c_void, CStr};
 use std::io::Read;
 use std::path::PathBuf;

@@ -4,6 +4,10 @@
 //! `cargo run -p dzctl-plot --example plot_demo --release [-- OUT_DIR]`
 //! writes PNGs (and one SVG) to `OUT_DIR` (default `/tmp/plot_demo/`).
 
+// Example code: it prints what it made and stops at the first error.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 use std::path::PathBuf;
 
 use dzctl_plot::{

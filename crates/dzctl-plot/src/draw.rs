@@ -122,6 +122,7 @@ pub(crate) fn draw_grid<DB: DrawingBackend>(
 
 /// Picks the densest "nice" ticks over `range` whose spacing along an axis
 /// of `len_px` pixels leaves at least `min_gap(labels)` pixels per tick.
+#[expect(clippy::expect_used, reason = "the loop over 2..=12 runs")]
 fn choose_axis(range: (f64, f64), len_px: i32, min_gap: impl Fn(&[String]) -> f64) -> Axis {
     let mut fallback = None;
     for n in (2..=12).rev() {
@@ -243,6 +244,7 @@ fn draw_cell<DB: DrawingBackend>(
         }
         margin_right = overhang;
     }
+    #[expect(clippy::expect_used, reason = "the loop over 0..3 runs or returns")]
     let x_axis = x_axis.expect("loop runs at least once");
 
     let mut chart = ChartBuilder::on(area)

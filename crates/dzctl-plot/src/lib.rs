@@ -48,6 +48,8 @@
 //!   `ab_glyph`. In PNGs each glyph is placed individually, because
 //!   plotters 0.3.7 drops the glyphs' left side bearings.
 
+#![forbid(unsafe_code)]
+
 mod annotation;
 mod content;
 mod draw;

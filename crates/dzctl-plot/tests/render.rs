@@ -1,6 +1,10 @@
 //! Rendering through the public API: files, sizes, text in SVGs, and the
 //! errors bad input must produce.
 
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 use std::path::PathBuf;
 
 use dzctl_plot::*;

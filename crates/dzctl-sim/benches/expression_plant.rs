@@ -12,6 +12,10 @@
 //! Run with `cargo bench -p dzctl-sim --bench expression_plant`; results are in
 //! `docs/PERFORMANCE.md` ("Expression plants").
 
+// Bench code: its setup fails by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 use std::hint::black_box;
 use std::path::Path;
 use std::time::{Duration, Instant};

@@ -16,6 +16,8 @@
 //! | [`sweep`] | Monte-Carlo sweeps: distributions, parallel runs, shards, summaries |
 //! | [`outdir`] | output folders: written aside, locked, renamed into place with a manifest |
 
+#![forbid(unsafe_code)]
+
 pub mod claims;
 pub mod command;
 pub mod expr;

@@ -115,6 +115,10 @@ impl LoopOde<'_> {
     /// As [`LoopOde::signals`], with the plant's known terms taken at `tp`.
     fn signals_with(&self, t: f64, tp: f64, y: &[f64]) -> (LoopState, Signals, f64) {
         let x1 = y[0];
+        #[expect(
+            clippy::expect_used,
+            reason = "the slice has N_STATES entries by construction"
+        )]
         let ctrl: &[f64; N_STATES] = y[self.n..self.n + N_STATES]
             .try_into()
             .expect("state vector has plant + N_STATES entries");
@@ -347,6 +351,10 @@ fn run_continuous_chunked(
         };
         let at_closure = closed && (a - t_close).abs() <= 1e-12 * sim.horizon.max(1.0);
         if at_closure && sc.file.controller.start == StartPolicy::Bumpless {
+            #[expect(
+                clippy::expect_used,
+                reason = "y has n + N_STATES entries by construction"
+            )]
             let ctrl: &[f64; N_STATES] = y[n..]
                 .try_into()
                 .expect("state has N_STATES controller entries");

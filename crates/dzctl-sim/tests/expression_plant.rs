@@ -2,6 +2,10 @@
 //! documented error is reported with its field and position, expressions evaluate like the
 //! Rust they stand for, and the declared switches of `step` and `square` bound segments.
 
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 use std::path::Path;
 
 use dzctl_sim::expr::{Compiled, Resolver, Symbol};

@@ -3,6 +3,10 @@
 //! plant written as expressions reproducing its run column by column, its bad fields named,
 //! its spec round-tripping through the file format, and its example closing the loop.
 
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 use std::path::Path;
 
 use dzctl_sim::claims::{evaluate, metrics_config, Status};

@@ -1,6 +1,10 @@
 //! The paper's cases end to end: what the claims report must say, and the integrator's
 //! convergence between two tolerances.
 
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 use dzctl_sim::claims::{evaluate, metrics_config, ClaimsReport};
 use dzctl_sim::metrics::MetricsAccumulator;
 use dzctl_sim::record::Trace;

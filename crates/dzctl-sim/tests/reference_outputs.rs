@@ -10,6 +10,10 @@
 //! - `start = "bumpless"` now applies when the loop is closed at t0 too: the mass–spring–damper
 //!   is compared with `start = "from_t0"`, which is what its old run did.
 
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 use std::path::Path;
 
 use dzctl_sim::record::Trace;

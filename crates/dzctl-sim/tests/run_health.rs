@@ -3,6 +3,10 @@
 //! and the row at a discontinuity is the value after the jump, with no leak of the jump into the
 //! segment before it.
 
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 use std::path::Path;
 
 use dzctl_sim::claims::{evaluate, metrics_config, Status};

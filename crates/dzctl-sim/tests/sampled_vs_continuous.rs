@@ -8,6 +8,10 @@
 //! continuous row still belongs to the open-loop segment, while the sampled controller has
 //! already switched, so u differs there by the jump of the closure, not by the hold).
 
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 use std::time::Instant;
 
 use dzctl_core::{Controller, FilterPolicy, Mode, Options};

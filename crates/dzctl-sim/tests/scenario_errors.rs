@@ -1,5 +1,9 @@
 //! Malformed scenarios give a clear error naming the field, and never panic.
 
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 use dzctl_sim::scenario::{Scenario, ScenarioError};
 
 const CASE2: &str = include_str!("../../../scenarios/paper-case2.toml");

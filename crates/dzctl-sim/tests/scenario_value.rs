@@ -1,6 +1,10 @@
 //! Scenarios given as value trees (what a Python dict becomes) equal their files, and bad keys
 //! are named by their dotted path.
 
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 use dzctl_sim::scenario::Scenario;
 
 const CASE2: &str = include_str!("../../../scenarios/paper-case2.toml");

@@ -1,5 +1,9 @@
 //! Sweeps: determinism across thread counts, shard merging, file validation, distributions.
 
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 use std::path::{Path, PathBuf};
 
 use dzctl_sim::sweep::{

@@ -1,6 +1,10 @@
 //! Sweeps in memory: value-tree sweep files, shard outputs as text, and their merge, which
 //! must agree exactly with the folder-based `merge` (what `dzctl sweep-merge` does).
 
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 use std::path::{Path, PathBuf};
 
 use dzctl_sim::sweep::{

@@ -135,6 +135,10 @@ fn time_one(path: &Path, a: &BenchArgs) -> Result<Timing, CliError> {
         summary = Some(s);
     }
     times.sort_by(f64::total_cmp);
+    #[expect(
+        clippy::expect_used,
+        reason = "clap rejects --repeats 0, so the loop ran"
+    )]
     Ok(Timing {
         file: path.to_path_buf(),
         name: sc.file.name.clone(),

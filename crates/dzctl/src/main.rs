@@ -3,6 +3,8 @@
 //! Exit codes: 0 success; 1 a run or an output failed; 2 invalid input (arguments, scenario or
 //! sweep file). A claim that does not hold is reported, not an error.
 
+#![forbid(unsafe_code)]
+
 #[macro_use]
 mod print;
 mod bench_cmd;

@@ -1,6 +1,10 @@
 //! The command line end to end: `reproduce` writes every file and they parse; errors are one
 //! line with the file and field, with the documented exit codes.
 
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

@@ -15,6 +15,10 @@
 //! Markdown. A large run:
 //! `DZCTL_MUTATIONS=2000 cargo test --release -p dzctl --test mutation -- --nocapture`.
 
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};

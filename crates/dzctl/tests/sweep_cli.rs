@@ -1,6 +1,10 @@
 //! `dzctl sweep` and `dzctl sweep-merge` end to end: every output file is written and parses,
 //! merged shards reproduce the summary, and invalid input exits with code 2 naming the field.
 
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 

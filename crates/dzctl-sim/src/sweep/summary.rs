@@ -219,6 +219,10 @@ pub fn summarize(manifest: &Manifest, records: &[RunRecord]) -> Summary {
     built(manifest, records).summary
 }
 
+#[expect(
+    clippy::panic,
+    reason = "summarize's callers pass the records of the sweep they executed; a mismatch is a bug"
+)]
 fn built(manifest: &Manifest, records: &[RunRecord]) -> Built {
     let mut b = SummaryBuilder::in_memory(manifest);
     for r in records {
