@@ -307,3 +307,53 @@ plants! {
     /// A DC motor's shaft angle, its speed lagging the voltage (`plant/motor.rs`).
     MotorPosition(motor::MotorPositionSpec) => motor::MotorPosition,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A plant of `n` states that does nothing.
+    struct Dim(usize);
+
+    impl Plant for Dim {
+        fn dim(&self) -> usize {
+            self.0
+        }
+        fn initial_state(&self) -> [f64; MAX_PLANT_STATES] {
+            [0.0; MAX_PLANT_STATES]
+        }
+        fn derivative(&self, _t: f64, _x: &[f64], _u: f64, _dx: &mut [f64]) {}
+        fn known(&self, _t: f64, _x: &[f64]) -> KnownTerms {
+            KnownTerms {
+                f_1a: -1.0,
+                f_1b: 0.0,
+                f_2c: 0.0,
+            }
+        }
+        fn units(&self) -> Units {
+            Units {
+                x1: "x1",
+                x2: "x2",
+                u: "u",
+                time: "t",
+            }
+        }
+    }
+
+    /// The registry refuses a built plant the runner cannot hold (its state and sample buffers
+    /// have `MAX_PLANT_STATES` entries; Model (1) needs x1 and x2), naming the plant table.
+    #[test]
+    fn registry_checks_the_dimension_of_every_plant() {
+        for n in [2, MAX_PLANT_STATES] {
+            assert!(checked(Dim(n)).is_ok(), "{n}");
+        }
+        for n in [0, 1, MAX_PLANT_STATES + 1] {
+            let e = checked(Dim(n))
+                .err()
+                .unwrap_or_else(|| panic!("{n} accepted"));
+            assert_eq!(e.field, "");
+            assert!(e.message.contains(&format!("has {n} states")), "{e}");
+            assert!(e.to_string().starts_with("plant: "), "{e}");
+        }
+    }
+}
