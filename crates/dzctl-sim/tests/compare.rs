@@ -2,6 +2,9 @@
 //! paper's controller through the interface is the paper's run bit for bit, each baseline
 //! tracks case 2's command, and bad `[controllers.*]` fields are named errors.
 
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
 use dzctl_sim::claims::Status;
 use dzctl_sim::compare::{compare, parse_controllers};
 use dzctl_sim::controller::{build, paper::PaperController, ControllerName, ControllerTrace};

@@ -3,6 +3,10 @@
 //! and the row at a discontinuity is the value after the jump, with no leak of the jump into the
 //! segment before it.
 
+// Test code: its helpers fail by panicking, and it may print what it measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
 use std::path::Path;
 
 use dzctl_sim::claims::{evaluate, metrics_config, Status};
@@ -97,8 +101,8 @@ fn clean_run_judges_every_claim() {
 #[test]
 fn divergence_is_an_error() {
     let sc = with("mass-spring-damper.toml", |f| {
-        if let dzctl_sim::scenario::PlantSpec::MassSpringDamper { stiffness, .. } = &mut f.plant {
-            *stiffness = 1.0e6;
+        if let dzctl_sim::scenario::PlantSpec::MassSpringDamper(m) = &mut f.plant {
+            m.stiffness = 1.0e6;
         }
         f.simulation.sample_time = Some(0.01);
         f.simulation.plant_max_step = 0.01;
