@@ -377,6 +377,36 @@ impl Scenario {
     /// A [`ScenarioError`] naming the field.
     pub fn from_file(file: ScenarioFile) -> Result<Self, ScenarioError> {
         let plant = file.plant.build()?;
+        Self::from_file_and_plant(file, plant)
+    }
+
+    /// This scenario with a plant of the caller's (an `impl Plant` written outside dzctl-sim)
+    /// in place of the file's `[plant]`, validated again with it: the observer's default
+    /// initial state, the known terms at t0 and the limits are checked against the new plant.
+    /// Everything else (controller, command, simulation, claims) stays the file's.
+    ///
+    /// # Errors
+    /// A plant with fewer than 2 or more than [`crate::plant::MAX_PLANT_STATES`] states
+    /// (field `plant`), or any validation error the scenario gives with it.
+    pub fn with_plant<P: crate::plant::Plant + Send + Sync + 'static>(
+        &self,
+        plant: P,
+    ) -> Result<Self, ScenarioError> {
+        let n = plant.dim();
+        if !(2..=crate::plant::MAX_PLANT_STATES).contains(&n) {
+            return Err(serr(
+                "plant",
+                format!(
+                    "the plant has {n} states; a plant of Model (1) has 2 to {}",
+                    crate::plant::MAX_PLANT_STATES
+                ),
+            ));
+        }
+        let model = PlantModel::User(crate::plant::UserPlant(std::sync::Arc::new(plant)));
+        Self::from_file_and_plant(self.file.clone(), model)
+    }
+
+    fn from_file_and_plant(file: ScenarioFile, plant: PlantModel) -> Result<Self, ScenarioError> {
         let o = &file.observer;
         let c = &file.controller;
         let params = Params {
@@ -525,7 +555,7 @@ impl Scenario {
     pub fn with_sample_time(&self, ts: f64) -> Result<Self, ScenarioError> {
         let mut file = self.file.clone();
         file.simulation.sample_time = Some(ts);
-        Self::from_file(file)
+        Self::from_file_and_plant(file, self.plant.clone())
     }
 
     /// Time at which the loop closes.

@@ -241,6 +241,26 @@ fn checked<P: Plant>(p: P) -> Result<P, PlantError> {
     }
 }
 
+/// A plant written by a library user: any `impl Plant` outside dzctl-sim, put into a scenario
+/// with [`crate::scenario::Scenario::with_plant`]. It runs through the same pipeline as the
+/// built-in plants (recording, metrics, claims, figures, every controller); a sweep, which
+/// rebuilds each run's plant from the file's `[plant]`, does not carry it.
+#[derive(Clone)]
+pub struct UserPlant(pub std::sync::Arc<dyn Plant + Send + Sync>);
+
+impl std::fmt::Debug for UserPlant {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "UserPlant({} states)", self.0.dim())
+    }
+}
+
+impl PartialEq for UserPlant {
+    /// The same plant object.
+    fn eq(&self, other: &Self) -> bool {
+        std::sync::Arc::ptr_eq(&self.0, &other.0)
+    }
+}
+
 /// Generates the registry from one line per plant: `Variant(module::Spec) => module::Plant`.
 /// The variant's name in snake case is the file's `kind`; the spec's `build` validates and
 /// builds the plant.
@@ -271,6 +291,8 @@ macro_rules! plants {
         #[allow(clippy::large_enum_variant)]
         pub enum PlantModel {
             $( $(#[$doc])* $variant($model), )+
+            /// A plant written outside dzctl-sim ([`UserPlant`]).
+            User(UserPlant),
         }
 
         impl PlantSpec {
@@ -291,6 +313,7 @@ macro_rules! plants {
             pub fn as_plant(&self) -> &dyn Plant {
                 match self {
                     $( PlantModel::$variant(p) => p, )+
+                    PlantModel::User(p) => &*p.0,
                 }
             }
         }

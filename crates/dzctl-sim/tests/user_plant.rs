@@ -1,0 +1,151 @@
+//! A plant written outside dzctl-sim (`Scenario::with_plant`) runs through the same pipeline as
+//! the built-in plants: a twin of the built-in mass–spring–damper gives its run bit for bit, the
+//! example `examples/own_plant.rs` runs, and a plant of the wrong size is a named error.
+
+// Test code: its helpers fail by panicking.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
+#[path = "../examples/own_plant.rs"]
+mod own_plant;
+
+use std::path::Path;
+
+use dzctl_core::KnownTerms;
+use dzctl_sim::plant::{Plant, Units, MAX_PLANT_STATES};
+use dzctl_sim::record::Trace;
+use dzctl_sim::run::run;
+use dzctl_sim::scenario::Scenario;
+use dzctl_sim::signal::Signal;
+
+fn msd() -> Scenario {
+    Scenario::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/mass-spring-damper.toml"),
+    )
+    .unwrap()
+}
+
+/// The built-in mass–spring–damper, written as a user would.
+struct Twin {
+    disturbance: Signal,
+}
+
+impl Plant for Twin {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn initial_state(&self) -> [f64; MAX_PLANT_STATES] {
+        [0.0; MAX_PLANT_STATES]
+    }
+    fn derivative(&self, t: f64, x: &[f64], u: f64, dx: &mut [f64]) {
+        dx[0] = x[1];
+        dx[1] = (-2.0 * x[0] - 0.5 * x[1] + u + self.disturbance.eval(t)) / 1.0;
+    }
+    fn known(&self, _t: f64, _x: &[f64]) -> KnownTerms {
+        KnownTerms {
+            f_1a: -1.0,
+            f_1b: 0.0,
+            f_2c: 0.0,
+        }
+    }
+    fn units(&self) -> Units {
+        Units {
+            x1: "position (m)",
+            x2: "velocity (m/s)",
+            u: "force (N)",
+            time: "t (s)",
+        }
+    }
+}
+
+fn trace(sc: &Scenario) -> Trace {
+    let mut tr = Trace::new(sc.plant.as_plant().extra_names(), 1);
+    run(sc, &mut tr).unwrap();
+    tr
+}
+
+#[test]
+fn a_user_twin_of_a_built_in_plant_gives_its_run_bit_for_bit() {
+    let base = msd();
+    let twin = base
+        .with_plant(Twin {
+            disturbance: Signal::Sine {
+                offset: 0.0,
+                amplitude: 0.2,
+                period: 5.0,
+                phase: 0.0,
+            },
+        })
+        .unwrap();
+    for (a, b) in [
+        (base.clone(), twin.clone()),
+        (
+            base.with_sample_time(0.01).unwrap(),
+            twin.with_sample_time(0.01).unwrap(),
+        ),
+    ] {
+        let (ta, tb) = (trace(&a), trace(&b));
+        assert_eq!(ta.len(), tb.len());
+        for col in ["t", "x1", "x2", "x1_hat", "theta1", "u", "u_nc", "e1"] {
+            let (ca, cb) = (ta.column(col).unwrap(), tb.column(col).unwrap());
+            for (i, (x, y)) in ca.iter().zip(cb).enumerate() {
+                assert_eq!(x.to_bits(), y.to_bits(), "{col}[{i}]: {x} vs {y}");
+            }
+        }
+    }
+    // the sampled copy kept the user's plant
+    assert!(matches!(
+        twin.with_sample_time(0.01).unwrap().plant,
+        dzctl_sim::plant::PlantModel::User(_)
+    ));
+}
+
+/// A one-state "plant" is not a plant of Model (1).
+struct OneState;
+
+impl Plant for OneState {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn initial_state(&self) -> [f64; MAX_PLANT_STATES] {
+        [0.0; MAX_PLANT_STATES]
+    }
+    fn derivative(&self, _t: f64, _x: &[f64], u: f64, dx: &mut [f64]) {
+        dx[0] = u;
+    }
+    fn known(&self, _t: f64, _x: &[f64]) -> KnownTerms {
+        KnownTerms {
+            f_1a: -1.0,
+            f_1b: 0.0,
+            f_2c: 0.0,
+        }
+    }
+    fn units(&self) -> Units {
+        Units {
+            x1: "x",
+            x2: "-",
+            u: "u",
+            time: "t",
+        }
+    }
+}
+
+#[test]
+fn a_plant_of_the_wrong_size_is_a_named_error() {
+    let e = msd().with_plant(OneState).unwrap_err();
+    assert_eq!(e.field, "plant");
+    assert!(e.message.contains("1 states"), "{e}");
+}
+
+#[test]
+fn the_example_runs_its_plant_through_claims_figures_and_a_baseline() {
+    let dir = std::env::temp_dir().join(format!("dzctl-own-plant-{}", std::process::id()));
+    let o = own_plant::run_example(&dir).unwrap();
+    assert_eq!(o.report.claims.len(), 9);
+    assert!(o.figures.iter().all(|p| p.is_file()), "{:?}", o.figures);
+    // both controllers follow the command: IAE well below that of staying at rest (0.5 m for
+    // 5 s, then 0.2 m for 6 s: 3.7)
+    assert!(o.iae.0 > 0.0 && o.iae.0 < 2.0, "{:?}", o.iae);
+    assert!(o.iae.1 > 0.0 && o.iae.1 < 2.0, "{:?}", o.iae);
+    let _ = std::fs::remove_dir_all(&dir);
+}
