@@ -43,6 +43,18 @@ pub enum FilterPolicy {
     Hold,
 }
 
+/// Where the reference model rests when the loop closes bumplessly
+/// ([`LoopState::start_bumpless_at`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum BumplessRest {
+    /// At the observer's estimate x̂1: `e1 = x̂1 − y_d = 0` at the closure (the default).
+    #[default]
+    Estimate,
+    /// At the measured x1: `y_d` starts at the measurement, `e1 = x̂1 − x1 = −x̄1` at the
+    /// closure (the observer error, small while x̄1 stays in its band).
+    Measurement,
+}
+
 /// Who sets the applied input.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Drive {
@@ -162,9 +174,26 @@ impl LoopState {
     /// at rest at x̂1 (so `e1 = 0`, `ẏ_d = 0`) and `T_1f = T_1` at that instant (so
     /// `dT_1f/dt = 0`). The observer states are kept: they have tracked the applied input.
     pub fn start_bumpless(&mut self, p: &Params, x1: f64, known: &KnownTerms) {
-        self.reference = ReferenceModel::at_rest(self.observer.x1_hat);
+        self.start_bumpless_at(p, x1, known, BumplessRest::Estimate);
+    }
+
+    /// [`LoopState::start_bumpless`] with the reference model at rest where `rest` says: at x̂1
+    /// (`e1 = 0`) or at the measurement x1 (`e1 = x̂1 − x1`). `ẏ_d = 0` either way, and
+    /// `T_1f = T_1` (eq. 67) with that e1, so `dT_1f/dt = 0` at the closure.
+    pub fn start_bumpless_at(
+        &mut self,
+        p: &Params,
+        x1: f64,
+        known: &KnownTerms,
+        rest: BumplessRest,
+    ) {
+        let (y_d0, e1) = match rest {
+            BumplessRest::Estimate => (self.observer.x1_hat, 0.0),
+            BumplessRest::Measurement => (x1, self.observer.x1_hat - x1),
+        };
+        self.reference = ReferenceModel::at_rest(y_d0);
         let os = self.observer.signals(p, x1, known);
-        let (t1, _, _) = controller::t1(p, known, os.g_1, 0.0, 0.0);
+        let (t1, _, _) = controller::t1(p, known, os.g_1, e1, 0.0);
         self.t1f = t1;
     }
 

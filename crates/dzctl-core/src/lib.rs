@@ -75,7 +75,7 @@ pub mod sampled;
 pub use baseline::{Law, SignalSet};
 pub use conditions::{condition_report, Condition, ConditionReport, Verdict};
 pub use known::KnownTerms;
-pub use law::{Drive, FilterPolicy, Inputs, LoopState, Signals, N_STATES};
+pub use law::{BumplessRest, Drive, FilterPolicy, Inputs, LoopState, Signals, N_STATES};
 pub use observer::{ObserverSignals, ObserverState};
 pub use params::{InitialState, Num, ParamError, ParamErrorKind, Params};
 pub use reference::ReferenceModel;

@@ -52,7 +52,7 @@ use core::fmt;
 
 use crate::expint::EtdCoeffs;
 use crate::known::KnownTerms;
-use crate::law::{Drive, FilterPolicy, Inputs, LoopState, Signals};
+use crate::law::{BumplessRest, Drive, FilterPolicy, Inputs, LoopState, Signals};
 use crate::params::{positive, InitialState, ParamError, ParamErrorKind, Params};
 use crate::reference::ReferenceModel;
 
@@ -159,6 +159,9 @@ impl fmt::Display for Fault {
 pub struct Options {
     /// What the reference model and T_1f do in manual mode.
     pub manual_filters: FilterPolicy,
+    /// With [`FilterPolicy::Hold`]: where the reference model rests at the first automatic
+    /// sample (at x̂1 by default, or at the measured x1).
+    pub bumpless_rest: BumplessRest,
     /// Consecutive faulty samples during which the last applied `u` is held.
     pub fault_hold_samples: u32,
     /// Input applied after `fault_hold_samples` consecutive faults; `None` means `u_min`.
@@ -212,6 +215,7 @@ impl Default for Options {
     fn default() -> Self {
         Self {
             manual_filters: FilterPolicy::Hold,
+            bumpless_rest: BumplessRest::Estimate,
             fault_hold_samples: 10,
             fault_fallback_u: None,
             max_substep: None,
@@ -539,7 +543,7 @@ impl Controller {
             && (matches!(self.mode, Mode::Manual { .. })
                 || matches!(self.interval_mode, Mode::Manual { .. }));
         if held {
-            next.start_bumpless(&self.p, x1, &known);
+            next.start_bumpless_at(&self.p, x1, &known, self.opts.bumpless_rest);
         }
         // Checked after the bumpless restart, which can overflow too (T_1f = T_1 divides by −f_1a).
         if !next.is_finite() {

@@ -360,7 +360,12 @@ fn run_continuous_chunked(
                 .try_into()
                 .expect("state has N_STATES controller entries");
             let mut ls = LoopState::from_array(ctrl);
-            ls.start_bumpless(p, y[0], &plant.known(a, &y[..n]));
+            ls.start_bumpless_at(
+                p,
+                y[0],
+                &plant.known(a, &y[..n]),
+                sc.file.controller.bumpless_rest.core(),
+            );
             y[n..].copy_from_slice(&ls.to_array());
         }
         let (t_lo, t_hi) = plant_window(plant, a, b);
@@ -503,6 +508,7 @@ pub fn run_sampled(sc: &Scenario, ts: f64, sink: &mut dyn Sink) -> Result<RunSum
         } else {
             FilterPolicy::Run
         },
+        bumpless_rest: sc.file.controller.bumpless_rest.core(),
         ..Options::default()
     };
     // A bumpless start from t0 is the manual→automatic switch at the first sample.

@@ -83,6 +83,28 @@ pub enum StartPolicy {
     FromT0,
 }
 
+/// Where a bumpless start rests the reference model (`controller.bumpless_rest`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum RestAt {
+    /// At x̂1.
+    #[default]
+    X1Hat,
+    /// At the measured x1.
+    X1,
+}
+
+impl RestAt {
+    /// The core's form.
+    #[must_use]
+    pub fn core(self) -> dzctl_core::BumplessRest {
+        match self {
+            RestAt::X1Hat => dzctl_core::BumplessRest::Estimate,
+            RestAt::X1 => dzctl_core::BumplessRest::Measurement,
+        }
+    }
+}
+
 /// Controller parameters (Theorem 2) and initial states.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -107,6 +129,10 @@ pub struct ControllerSpec {
     /// How the reference model and T_1f start.
     #[serde(default = "default_start")]
     pub start: StartPolicy,
+    /// With `start = "bumpless"`: where the reference model rests at the closure, `"x1_hat"`
+    /// (the observer's estimate, e1 = 0; the default) or `"x1"` (the measurement).
+    #[serde(default)]
+    pub bumpless_rest: RestAt,
     /// T_1f(t0) (used with `from_t0`).
     #[serde(default)]
     pub t1f0: f64,

@@ -13,7 +13,7 @@ use dzctl_sim::claims::{evaluate, metrics_config, Status};
 use dzctl_sim::metrics::MetricsAccumulator;
 use dzctl_sim::record::Trace;
 use dzctl_sim::run::{run, RunError};
-use dzctl_sim::scenario::{Scenario, ScenarioError, ScenarioFile};
+use dzctl_sim::scenario::{RestAt, Scenario, ScenarioError, ScenarioFile};
 
 fn file(name: &str) -> ScenarioFile {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -297,6 +297,39 @@ fn the_substep_cap_is_a_named_work_limit() {
             );
             let md = dzctl_sim::claims::to_markdown(&r);
             assert!(md.contains("sub-steps of"), "{md}");
+        }
+    }
+}
+
+/// `controller.bumpless_rest = "x1"` rests the reference model at the measured x1 at the
+/// closure (continuous and sampled); the default rests it at x̂1.
+#[test]
+fn the_bumpless_rest_is_x1_hat_or_the_measurement() {
+    for ts in [None, Some(0.01)] {
+        for (rest, col) in [(RestAt::X1Hat, "x1_hat"), (RestAt::X1, "x1")] {
+            let sc = with("paper-case2.toml", |f| {
+                f.observer.x1_hat0 = Some(0.002); // far from C_b(0): x̂1 ≠ x1 at the closure
+                f.controller.bumpless_rest = rest;
+                f.simulation.sample_time = ts;
+                f.simulation.output_dt = 0.01;
+                f.simulation.horizon = 3.0;
+            })
+            .unwrap();
+            let mut tr = Trace::new(&["v", "c_bi"], 1);
+            run(&sc, &mut tr).unwrap();
+            let closed = tr.column("closed").unwrap();
+            let i = closed.iter().position(|&c| c > 0.5).unwrap();
+            let (y_d, x1, x1_hat) = (
+                tr.column("y_d").unwrap()[i],
+                tr.column("x1").unwrap()[i],
+                tr.column("x1_hat").unwrap()[i],
+            );
+            assert!(
+                (x1 - x1_hat).abs() > 1e-9,
+                "{ts:?}: x1 {x1} x1_hat {x1_hat}"
+            );
+            let want = tr.column(col).unwrap()[i];
+            assert_eq!(y_d, want, "{ts:?} {rest:?}: y_d {y_d}, {col} {want}");
         }
     }
 }

@@ -53,6 +53,7 @@ fn core(s: &Signals) -> CoreSignals {
 pub struct PaperController {
     params: Params,
     init: InitialState,
+    rest: dzctl_core::BumplessRest,
 }
 
 impl PaperController {
@@ -62,6 +63,7 @@ impl PaperController {
         Self {
             params: sc.params,
             init: sc.init,
+            rest: sc.file.controller.bumpless_rest.core(),
         }
     }
 }
@@ -116,7 +118,7 @@ impl SimController for PaperController {
         let mut a = [0.0; N_STATES];
         a.copy_from_slice(&x[..N_STATES]);
         let mut ls = LoopState::from_array(&a);
-        ls.start_bumpless(&self.params, inp.x1, &inp.known);
+        ls.start_bumpless_at(&self.params, inp.x1, &inp.known, self.rest);
         x[..N_STATES].copy_from_slice(&ls.to_array());
     }
     fn sampled(
@@ -126,6 +128,7 @@ impl SimController for PaperController {
     ) -> Result<Box<dyn SampledFace>, ParamError> {
         let opts = Options {
             manual_filters,
+            bumpless_rest: self.rest,
             ..Options::default()
         };
         Ok(Box::new(PaperSampled(Controller::new(
