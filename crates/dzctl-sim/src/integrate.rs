@@ -318,8 +318,8 @@ impl fmt::Display for IntegrateError {
             Self::DimensionMismatch { expected, found } => {
                 write!(f, "state has {found} entries, system dimension is {expected}")
             }
-            Self::NonFiniteState { time } => write!(f, "non-finite state or derivative at t = {time}"),
-            Self::Solver { time, message } => write!(f, "ODE solver failed at t = {time}: {message}"),
+            Self::NonFiniteState { time } => write!(f, "non-finite state or derivative at t = {}", dzctl_core::Num(*time)),
+            Self::Solver { time, message } => write!(f, "ODE solver failed at t = {}: {message}", dzctl_core::Num(*time)),
         }
     }
 }
