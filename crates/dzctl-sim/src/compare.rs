@@ -354,6 +354,49 @@ fn run_to(
     ))
 }
 
+/// One controller's metrics on `sc`, measured as [`compare`] measures them but without writing
+/// anything (the cost evaluations of `crate::tune`).
+#[derive(Clone, Debug)]
+pub struct Measured {
+    /// Metrics of each command step after the closure.
+    pub steps: Vec<StepMetrics>,
+    /// Metrics over the closed loop.
+    pub window: WindowMetrics,
+    /// Faulty controller samples (sampled runs).
+    pub faults: usize,
+    /// The controller's parameters as used.
+    pub parameters: serde_json::Value,
+}
+
+/// Runs the controller `name` on `sc` and measures it (no file written).
+///
+/// # Errors
+/// A missing or invalid table, a failed run, or a rejected metric.
+pub fn measure(sc: &Scenario, name: ControllerName) -> Result<Measured, CompareError> {
+    let ctrl = controller::build(sc, name)?;
+    let cname = ctrl.name();
+    let run_err = |source| CompareError::Run {
+        controller: cname,
+        source,
+    };
+    let mut signals = Signals::default();
+    let summary = if name == ControllerName::Paper {
+        run(sc, &mut signals).map_err(run_err)?
+    } else {
+        run_controller(sc, ctrl.as_ref(), &mut signals).map_err(run_err)?
+    };
+    let (steps, window) = performance(sc, &signals).map_err(|source| CompareError::Metrics {
+        controller: cname,
+        source,
+    })?;
+    Ok(Measured {
+        steps,
+        window,
+        faults: summary.faults,
+        parameters: ctrl.parameters(),
+    })
+}
+
 /// Runs every controller of `names` on `sc` and writes the comparison into `dir` (which must
 /// exist; `dzctl compare` gives the partial folder of an [`crate::outdir::OutputDir`]).
 ///

@@ -36,3 +36,4 @@ pub mod scenario;
 pub mod signal;
 pub mod sweep;
 mod tagged;
+pub mod tune;

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 use dzctl_sim::compare::{compare, parse_controllers, CompareError};
-use dzctl_sim::outdir::{OutputDir, Provenance};
+use dzctl_sim::outdir::{InputFile, OutputDir, Provenance};
 
 use crate::error::CliError;
 
@@ -16,6 +16,10 @@ pub struct CompareArgs {
     /// Comma-separated controllers (paper, pid, adrc, smc, dsc), or `all`.
     #[arg(long, default_value = "all")]
     pub controllers: String,
+    /// A parameter fragment merged into the scenario before it is read (e.g. the `tuned.toml`
+    /// of `dzctl tune`): its keys replace the scenario's, table by table. Repeatable.
+    #[arg(long)]
+    pub params: Vec<PathBuf>,
     /// Output folder (default: out/<scenario name>-compare).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -29,8 +33,30 @@ pub struct CompareArgs {
 pub fn run(a: CompareArgs) -> Result<(), CliError> {
     let names = parse_controllers(&a.controllers)
         .map_err(|e| CliError::Input(format!("--controllers: {e}")))?;
-    let (sc, input) = crate::load_with_hash(&a.scenario)?;
+    let (mut sc, input) = crate::load_with_hash(&a.scenario)?;
     let source = a.scenario.display().to_string();
+    let mut inputs = vec![input];
+    if !a.params.is_empty() {
+        let mut text = std::fs::read_to_string(&a.scenario)
+            .map_err(|e| CliError::Input(format!("{source}: cannot read: {e}")))?;
+        for p in &a.params {
+            let file = p.display().to_string();
+            let bytes = std::fs::read(p)
+                .map_err(|e| CliError::Input(format!("--params {file}: cannot read: {e}")))?;
+            let frag = String::from_utf8(bytes.clone())
+                .map_err(|e| CliError::Input(format!("--params {file}: not UTF-8 text: {e}")))?;
+            let merged = dzctl_sim::tune::merge_text(&text, &frag).map_err(|mut e| {
+                e.file = Some(file.clone());
+                CliError::Input(e.to_string())
+            })?;
+            text = merged;
+            inputs.push(InputFile::from_bytes(file, &bytes));
+        }
+        sc = dzctl_sim::scenario::Scenario::from_toml_str(&text).map_err(|mut e| {
+            e.file = Some(format!("{source} with --params"));
+            CliError::Input(e.to_string())
+        })?;
+    }
     for &n in &names {
         dzctl_sim::controller::build(&sc, n).map_err(|mut e| {
             e.file = Some(source.clone());
@@ -65,7 +91,7 @@ pub fn run(a: CompareArgs) -> Result<(), CliError> {
     od.commit(&Provenance {
         command: "compare".into(),
         args: crate::command_line(),
-        inputs: vec![input],
+        inputs,
     })?;
     outln!(
         "{}: compared {} controllers; wrote {}",

@@ -13,6 +13,7 @@ mod output;
 mod paper;
 mod study_cmd;
 mod sweep_cmd;
+mod tune_cmd;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -73,6 +74,8 @@ enum Command {
     SamplingStudy(study_cmd::StudyArgs),
     /// Run every controller (the paper's and the baselines) on one scenario and compare them.
     Compare(compare_cmd::CompareArgs),
+    /// Optimise one controller's gains on a scenario (Nelder–Mead over documented bounds).
+    Tune(tune_cmd::TuneArgs),
     /// Export the scenario's sampled-data controller as an FMI 2.0 co-simulation FMU.
     ExportFmu(fmu_cmd::ExportFmuArgs),
 }
@@ -288,6 +291,7 @@ fn main() -> ExitCode {
         Command::SamplingStudy(a) => study_cmd::run(a),
         Command::ExportFmu(a) => fmu_cmd::run(a),
         Command::Compare(a) => compare_cmd::run(a),
+        Command::Tune(a) => tune_cmd::run(a),
     };
     match res {
         Ok(()) => ExitCode::SUCCESS,
