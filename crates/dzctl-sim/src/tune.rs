@@ -45,6 +45,7 @@ use crate::compare::{measure, CompareError};
 use crate::controller::ControllerName;
 use crate::performance::WindowMetrics;
 use crate::scenario::{Scenario, ScenarioError, ScenarioFile};
+use crate::sweep::{stats, Stats, Sweep};
 
 /// The search range factor: a gain `v0` is searched in `[v0/RANGE, v0·RANGE]`.
 pub const RANGE: f64 = 20.0;
@@ -459,11 +460,11 @@ impl CostPreset {
     pub fn formula(&self) -> String {
         match self {
             CostPreset::Default { lambda, w_sat } => format!(
-                "ISE/ISE0 + {lambda}·TV(u)/TV0 + {w_sat}·saturated_fraction (0 = untuned gains)"
+                "ISE/ISE0 + {lambda}·TV(u)/TV0 + {w_sat}·saturated_fraction (ISE0, TV0: the untuned gains')"
             ),
-            CostPreset::Ise => "ISE/ISE0 (0 = untuned gains)".into(),
-            CostPreset::Iae => "IAE/IAE0 (0 = untuned gains)".into(),
-            CostPreset::Itae => "ITAE/ITAE0 (0 = untuned gains)".into(),
+            CostPreset::Ise => "ISE/ISE0 (1 for the untuned gains)".into(),
+            CostPreset::Iae => "IAE/IAE0 (1 for the untuned gains)".into(),
+            CostPreset::Itae => "ITAE/ITAE0 (1 for the untuned gains)".into(),
         }
     }
 }
@@ -570,6 +571,8 @@ pub struct TuneResult {
     pub gains: Vec<Gain>,
     /// Theorem 2's conditions imposed, if any.
     pub conditions: Option<Conditions>,
+    /// The normalisers of the cost (the untuned metrics).
+    pub normalisers: Normalisers,
     /// The untuned cost.
     pub start_cost: f64,
     /// The untuned metrics.
@@ -680,7 +683,8 @@ impl Space {
 
 /// The cost of gains `v` of `name` on `file` (a pure function of `v`), why the run failed if it
 /// did, and the metrics.
-fn evaluate(
+#[must_use]
+pub fn evaluate(
     file: &ScenarioFile,
     name: ControllerName,
     preset: CostPreset,
@@ -1013,6 +1017,7 @@ pub fn tune(
         seed: opts.seed,
         gains,
         conditions,
+        normalisers: norm,
         start_cost,
         start_terms,
         tuned_cost: best.cost,
@@ -1092,4 +1097,66 @@ pub fn merge_text(text: &str, fragment: &str) -> Result<String, ScenarioError> {
         field: "params".into(),
         message: e.to_string(),
     })
+}
+
+/// The tuned and the untuned gains judged on held-out plants: the first `runs` draws of a
+/// Monte-Carlo sweep (issue 11: "tune on the nominal plant, then evaluate on a held-out
+/// Monte-Carlo set of perturbed plants"), each with the cost of the tune (normalised by the
+/// nominal untuned run).
+#[derive(Clone, Debug, Serialize)]
+pub struct Holdout {
+    /// The sweep's name.
+    pub sweep: String,
+    /// Draws evaluated.
+    pub runs: usize,
+    /// Cost of the untuned gains over the draws (failed draws cost [`FAILED_COST`]).
+    pub untuned: Stats,
+    /// Cost of the tuned gains over the draws.
+    pub tuned: Stats,
+    /// Draws where the tuned gains cost less.
+    pub tuned_better: usize,
+    /// Draws that failed with the untuned gains.
+    pub untuned_failed: usize,
+    /// Draws that failed with the tuned gains.
+    pub tuned_failed: usize,
+    /// Draws whose scenario was invalid (left out).
+    pub invalid: usize,
+}
+
+/// Evaluates the untuned (`untuned`, the scenario's gains) and the tuned gains of `r` on the
+/// first `runs` draws of `sweep` (in parallel; the plants and sensor seeds are the sweep's; the
+/// baselines' tables are those of the tuned scenario `base`, and the tuned gains are set into
+/// each drawn scenario).
+#[must_use]
+pub fn holdout(
+    base: &ScenarioFile,
+    sweep: &Sweep,
+    runs: usize,
+    name: ControllerName,
+    untuned: &[f64],
+    r: &TuneResult,
+) -> Holdout {
+    let runs = runs.min(sweep.runs);
+    let pairs: Vec<Option<(f64, bool, f64, bool)>> = (0..runs)
+        .into_par_iter()
+        .map(|i| {
+            let mut file = sweep.scenario(&sweep.draw(i)).ok()?.file;
+            file.controllers = base.controllers.clone();
+            let sc = Scenario::from_file(file).ok()?;
+            let (cu, fu, _) = evaluate(&sc.file, name, r.cost, &r.normalisers, untuned);
+            let (ct, ft, _) = evaluate(&sc.file, name, r.cost, &r.normalisers, &r.tuned);
+            Some((cu, fu.is_some(), ct, ft.is_some()))
+        })
+        .collect();
+    let ok: Vec<_> = pairs.iter().flatten().collect();
+    Holdout {
+        sweep: sweep.name.clone(),
+        runs,
+        untuned: stats(ok.iter().map(|p| p.0)),
+        tuned: stats(ok.iter().map(|p| p.2)),
+        tuned_better: ok.iter().filter(|p| p.2 < p.0).count(),
+        untuned_failed: ok.iter().filter(|p| p.1).count(),
+        tuned_failed: ok.iter().filter(|p| p.3).count(),
+        invalid: runs - ok.len(),
+    }
 }

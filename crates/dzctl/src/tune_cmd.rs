@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 use dzctl_sim::controller::ControllerName;
 use dzctl_sim::outdir::{OutputDir, Provenance};
-use dzctl_sim::tune::{history_csv, tune, CostPreset, TuneError, TuneOptions, TuneResult};
+use dzctl_sim::tune::{history_csv, tune, CostPreset, Holdout, TuneError, TuneOptions, TuneResult};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
@@ -33,6 +33,13 @@ pub struct TuneArgs {
     /// also run the unconstrained search (same budget and seed) to report what they cost.
     #[arg(long)]
     pub within_conditions: bool,
+    /// Judge the untuned and the tuned gains on the perturbed plants of this sweep file (its
+    /// first --holdout-runs draws; its base should be the tuned scenario).
+    #[arg(long)]
+    pub holdout: Option<PathBuf>,
+    /// Draws of the --holdout sweep evaluated.
+    #[arg(long, default_value_t = 100)]
+    pub holdout_runs: usize,
     /// Output folder (default: out/<scenario name>-tune-<controller>).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -49,6 +56,8 @@ struct Report<'a> {
     cost_of_conditions: Option<f64>,
     /// Theorem 2's conditions on the result, as `dzctl check` reports them.
     conditions_on_result: Option<Vec<String>>,
+    /// The held-out evaluation of `--holdout`.
+    holdout: Option<Holdout>,
 }
 
 fn arg_error(e: TuneError, source: &str) -> CliError {
@@ -156,6 +165,20 @@ pub fn run(a: TuneArgs) -> Result<(), CliError> {
             n + 1
         )));
     }
+    let sweep = match &a.holdout {
+        Some(p) => {
+            if a.holdout_runs == 0 {
+                return Err(CliError::Input(
+                    "--holdout-runs: 0 draws judge nothing".into(),
+                ));
+            }
+            Some(
+                dzctl_sim::sweep::Sweep::load(p)
+                    .map_err(|e| CliError::Input(format!("--holdout: {e}")))?,
+            )
+        }
+        None => None,
+    };
     let dir = match a.out {
         Some(d) => d,
         None => crate::default_out(
@@ -196,6 +219,27 @@ pub fn run(a: TuneArgs) -> Result<(), CliError> {
             Err(e) => vec![e.to_string()],
         }
     });
+    let holdout = match &sweep {
+        Some(sw) => {
+            let pb = crate::spinner();
+            pb.set_message(format!(
+                "held-out plants: {} draws of {}",
+                a.holdout_runs, sw.name
+            ));
+            let starts: Vec<f64> = result.gains.iter().map(|g| g.start).collect();
+            let h = dzctl_sim::tune::holdout(
+                &sc.file,
+                sw,
+                a.holdout_runs,
+                controller,
+                &starts,
+                &result,
+            );
+            pb.finish_and_clear();
+            Some(h)
+        }
+        None => None,
+    };
     let report = Report {
         scenario: &sc.file.name,
         result: &result,
@@ -204,6 +248,7 @@ pub fn run(a: TuneArgs) -> Result<(), CliError> {
             .as_ref()
             .map(|u| result.tuned_cost - u.tuned_cost),
         conditions_on_result,
+        holdout,
     };
     let p = od.path();
     write(&p.join("tuned.toml"), &result.fragment(&sc.file.name))?;
@@ -239,9 +284,20 @@ pub fn run(a: TuneArgs) -> Result<(), CliError> {
     }
     if let Some(u) = &unconstrained {
         outln!(
-            "  unconstrained optimum: cost {:.4}; the conditions cost {:+.4}",
+            "  unconstrained optimum: cost {:.6}; the conditions cost {:+.3e}",
             u.tuned_cost,
             result.tuned_cost - u.tuned_cost
+        );
+    }
+    if let Some(h) = &report.holdout {
+        let f = |v: Option<f64>| v.map_or_else(|| "–".to_string(), |x| format!("{x:.4}"));
+        outln!(
+            "  held out ({} draws of {}): median cost untuned {} tuned {}; tuned better on {}",
+            h.runs,
+            h.sweep,
+            f(h.untuned.p50),
+            f(h.tuned.p50),
+            h.tuned_better
         );
     }
     Ok(())
@@ -307,7 +363,7 @@ fn markdown(r: &Report<'_>) -> String {
         let _ = write!(
             s,
             "\nWithin Theorem 2's conditions: k_c1·k_c2 ≥ {:.6} (β2 {}), k_f > ε = {}. They cost \
-             {d:+.4} against the unconstrained optimum.\n",
+             {d:+.3e} against the unconstrained optimum.\n",
             c.kc_product_bound,
             c.beta2
                 .map_or_else(|| "not given: the limit 1".to_string(), |b| b.to_string()),
@@ -319,6 +375,36 @@ fn markdown(r: &Report<'_>) -> String {
         for l in v {
             let _ = writeln!(s, "- {l}");
         }
+    }
+    if let Some(h) = &r.holdout {
+        let f = |v: Option<f64>| v.map_or_else(|| "–".to_string(), |x| format!("{x:.4}"));
+        let _ = write!(
+            s,
+            "\n## Held-out plants\n\nThe first {} draws of sweep `{}` ({} invalid), each judged \
+             with the same cost (normalised by the nominal untuned run).\n\n| gains | mean | \
+             p5 | median | p95 | max | failed |\n|---|---|---|---|---|---|---|\n",
+            h.runs, h.sweep, h.invalid
+        );
+        for (label, st, failed) in [
+            ("untuned", &h.untuned, h.untuned_failed),
+            ("tuned", &h.tuned, h.tuned_failed),
+        ] {
+            let _ = writeln!(
+                s,
+                "| {label} | {} | {} | {} | {} | {} | {failed} |",
+                f(st.mean),
+                f(st.p5),
+                f(st.p50),
+                f(st.p95),
+                f(st.max)
+            );
+        }
+        let _ = writeln!(
+            s,
+            "\nThe tuned gains cost less on {} of {} draws.",
+            h.tuned_better,
+            h.runs - h.invalid
+        );
     }
     s.push_str("\nUse: `dzctl compare SCENARIO.toml --params tuned.toml`.\n");
     s
