@@ -308,3 +308,102 @@ fn run_with_a_baseline_writes_its_series_and_metrics() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("`lqr`"));
 }
+
+#[test]
+fn tune_writes_a_fragment_that_compare_reads_and_names_bad_arguments() {
+    let out = tmp("tune");
+    let dir = out.join("pid");
+    let o = dzctl()
+        .arg("tune")
+        .arg(scenario("mass-spring-damper.toml"))
+        .args([
+            "--controller",
+            "pid",
+            "--budget",
+            "12",
+            "--seed",
+            "5",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in [
+        "tuned.toml",
+        "history.csv",
+        "tune.json",
+        "tune.md",
+        "manifest.json",
+    ] {
+        assert!(dir.join(f).is_file(), "{f}");
+    }
+    let hist = std::fs::read_to_string(dir.join("history.csv")).unwrap();
+    assert!(
+        hist.starts_with("evaluation,cost,k_p,t_i,t_d,b,failed\n"),
+        "{hist}"
+    );
+    assert!(hist.lines().count() <= 13, "budget exceeded: {hist}");
+    let js: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("tune.json")).unwrap()).unwrap();
+    let tuned_kp = js["result"]["tuned"][0].as_f64().unwrap();
+    // compare --params reads the fragment: the PID's k_p in the comparison is the tuned one
+    let cmp = out.join("cmp");
+    let o = dzctl()
+        .arg("compare")
+        .arg(scenario("mass-spring-damper.toml"))
+        .args(["--controllers", "pid", "--params"])
+        .arg(dir.join("tuned.toml"))
+        .arg("--out")
+        .arg(&cmp)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let c: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(cmp.join("comparison.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        c["controllers"][0]["parameters"]["k_p"].as_f64(),
+        Some(tuned_kp)
+    );
+    // bad arguments: exit 2, one line naming the argument, nothing written
+    let bad = out.join("bad");
+    for (args, needle) in [
+        (vec!["--controller", "lqr"], "`lqr`"),
+        (vec!["--controller", "pid", "--budget", "0"], "--budget"),
+        (vec!["--controller", "pid", "--budget", "3"], "--budget"),
+        (vec!["--controller", "pid", "--cost", "mse"], "`mse`"),
+        (
+            vec!["--controller", "smc", "--within-conditions"],
+            "--within-conditions",
+        ),
+    ] {
+        let o = dzctl()
+            .arg("tune")
+            .arg(scenario("mass-spring-damper.toml"))
+            .args(&args)
+            .arg("--out")
+            .arg(&bad)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(!bad.exists());
+    }
+    // a scenario without the baseline's table: exit 2 naming the file and the table
+    let o = dzctl()
+        .arg("tune")
+        .arg(scenario("paper-case1.toml"))
+        .args(["--controller", "adrc", "--out"])
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("paper-case1.toml") && err.contains("controllers.adrc"),
+        "{err}"
+    );
+}
