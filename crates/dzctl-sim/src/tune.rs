@@ -8,11 +8,13 @@
 //!   The optimiser works in normalised coordinates `z ∈ [0, 1]^n`; a point outside the box is
 //!   evaluated at its projection with a quadratic penalty on the distance ([`OUTSIDE_PENALTY`]).
 //! - **Cost** ([`CostPreset`]): from the window metrics of `crate::performance` over the closed
-//!   loop, each term normalised by the untuned controller's value, so that the untuned cost is
-//!   `1 + λ + w_sat·s0` for the default and `1` for a preset: default
-//!   `ISE/ISE0 + λ·TV(u)/TV0 + w_sat·(fraction of time saturated)` (issue 11: "ISE + λ·TV(u) with a
-//!   penalty for saturation"), or `ise`, `iae`, `itae` alone. A run that fails, has faulty samples
-//!   or gives a non-finite metric costs [`FAILED_COST`].
+//!   loop (error `r − y`), each term normalised by the value of the **paper controller with the
+//!   scenario's gains** (ISE0, TV0, …), the same for every controller tuned, so that every
+//!   controller is tuned for, and judged by, one cost and the tuned costs compare across
+//!   controllers (the paper controller's untuned cost is `1 + λ + w_sat·s0` for the default,
+//!   `1` for a preset): default `ISE/ISE0 + λ·TV(u)/TV0 + w_sat·(fraction of time saturated)`
+//!   (issue 11: "ISE + λ·TV(u) with a penalty for saturation"), or `ise`, `iae`, `itae` alone. A
+//!   run that fails, has faulty samples or gives a non-finite metric costs [`FAILED_COST`].
 //! - **Optimiser**: `argmin`'s Nelder–Mead (Nelder & Mead, Comput. J. 7(4) 1965; argmin's
 //!   coefficients α = 1, γ = 2, ρ = σ = 0.5). The initial simplex is the start point and `n`
 //!   vertices displaced along each axis by a step drawn from a ChaCha8 RNG seeded by `seed`; its
@@ -459,17 +461,17 @@ impl CostPreset {
     #[must_use]
     pub fn formula(&self) -> String {
         match self {
-            CostPreset::Default { lambda, w_sat } => format!(
-                "ISE/ISE0 + {lambda}·TV(u)/TV0 + {w_sat}·saturated_fraction (ISE0, TV0: the untuned gains')"
-            ),
-            CostPreset::Ise => "ISE/ISE0 (1 for the untuned gains)".into(),
-            CostPreset::Iae => "IAE/IAE0 (1 for the untuned gains)".into(),
-            CostPreset::Itae => "ITAE/ITAE0 (1 for the untuned gains)".into(),
+            CostPreset::Default { lambda, w_sat } => {
+                format!("ISE/ISE0 + {lambda}·TV(u)/TV0 + {w_sat}·saturated_fraction")
+            }
+            CostPreset::Ise => "ISE/ISE0".into(),
+            CostPreset::Iae => "IAE/IAE0".into(),
+            CostPreset::Itae => "ITAE/ITAE0".into(),
         }
     }
 }
 
-/// The normalisers of the cost: the untuned controller's metrics.
+/// The normalisers of the cost: the metrics of the paper controller with the scenario's gains.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Normalisers {
     /// ISE0.
@@ -531,7 +533,8 @@ pub struct TuneOptions {
     pub controller: ControllerName,
     /// The cost.
     pub cost: CostPreset,
-    /// Budget of cost evaluations (the untuned run that normalises the cost not counted).
+    /// Budget of cost evaluations (the untuned runs, the reference of the cost and the start, not
+    /// counted).
     pub budget: usize,
     /// Seed of the initial simplex.
     pub seed: u64,
@@ -571,7 +574,7 @@ pub struct TuneResult {
     pub gains: Vec<Gain>,
     /// Theorem 2's conditions imposed, if any.
     pub conditions: Option<Conditions>,
-    /// The normalisers of the cost (the untuned metrics).
+    /// The normalisers of the cost (the paper controller with the scenario's gains).
     pub normalisers: Normalisers,
     /// The untuned cost.
     pub start_cost: f64,
@@ -916,19 +919,20 @@ pub fn tune(
             }
         }
     }
-    // The untuned run: its metrics normalise the cost.
-    let start = measure(sc, name).map_err(|source| TuneError::Start {
-        controller: name.as_str(),
+    // The normalisers: the paper controller with the scenario's gains, the same for every
+    // controller, so that every controller is tuned for, and judged by, the same cost.
+    let reference = measure(sc, ControllerName::Paper).map_err(|source| TuneError::Start {
+        controller: "paper",
         source,
     })?;
     let terms = |metric: &'static str, v: Option<f64>| {
         v.filter(|x| x.is_finite()).ok_or(TuneError::StartMetric {
-            controller: name.as_str(),
+            controller: "paper",
             metric,
             value: v,
         })
     };
-    let w = &start.window;
+    let w = &reference.window;
     let nz = |x: f64| if x > 0.0 { x } else { 1.0 };
     let norm = Normalisers {
         ise: nz(terms("ISE", w.ise)?),
@@ -936,6 +940,12 @@ pub fn tune(
         itae: nz(terms("ITAE", w.itae)?),
         tv: nz(terms("TV(u)", w.u_total_variation)?),
     };
+    // The untuned run of the controller tuned.
+    let start = measure(sc, name).map_err(|source| TuneError::Start {
+        controller: name.as_str(),
+        source,
+    })?;
+    let w = &start.window;
     let start_terms = CostTerms::of(w).ok_or(TuneError::StartMetric {
         controller: name.as_str(),
         metric: "window metrics",
@@ -1102,7 +1112,7 @@ pub fn merge_text(text: &str, fragment: &str) -> Result<String, ScenarioError> {
 /// The tuned and the untuned gains judged on held-out plants: the first `runs` draws of a
 /// Monte-Carlo sweep (issue 11: "tune on the nominal plant, then evaluate on a held-out
 /// Monte-Carlo set of perturbed plants"), each with the cost of the tune (normalised by the
-/// nominal untuned run).
+/// nominal paper controller's run, as in the tune).
 #[derive(Clone, Debug, Serialize)]
 pub struct Holdout {
     /// The sweep's name.

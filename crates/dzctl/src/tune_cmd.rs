@@ -20,7 +20,8 @@ pub struct TuneArgs {
     /// The controller: paper, pid, adrc, smc or dsc.
     #[arg(long)]
     pub controller: String,
-    /// The cost: `default` (ISE/ISE0 + 0.1·TV(u)/TV0 + saturated fraction), `ise`, `iae`, `itae`.
+    /// The cost: `default` (ISE/ISE0 + 0.1·TV(u)/TV0 + saturated fraction, ISE0 and TV0 of the
+    /// paper controller with the scenario's gains), `ise`, `iae`, `itae`.
     #[arg(long, default_value = "default")]
     pub cost: String,
     /// Budget of cost evaluations (at least the number of gains + 1).
@@ -381,7 +382,7 @@ fn markdown(r: &Report<'_>) -> String {
         let _ = write!(
             s,
             "\n## Held-out plants\n\nThe first {} draws of sweep `{}` ({} invalid), each judged \
-             with the same cost (normalised by the nominal untuned run).\n\n| gains | mean | \
+             with the same cost (normalised by the nominal paper controller's run).\n\n| gains | mean | \
              p5 | median | p95 | max | failed |\n|---|---|---|---|---|---|---|\n",
             h.runs, h.sweep, h.invalid
         );
