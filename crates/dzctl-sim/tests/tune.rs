@@ -143,3 +143,43 @@ fn bad_arguments_are_named() {
     let e = search_space(&f, ControllerName::Smc).unwrap_err();
     assert!(e.to_string().contains("controllers.smc"), "{e}");
 }
+
+#[test]
+fn holdout_judges_both_gains_on_the_sweeps_plants() {
+    use dzctl_sim::sweep::Sweep;
+    use dzctl_sim::tune::holdout;
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let sweep = Sweep::from_toml_str(
+        r#"
+base = "mass-spring-damper.toml"
+runs = 50
+seed = 11
+[[vary]]
+field = "plant.stiffness"
+dist = "uniform"
+low = 1.5
+high = 2.5
+"#,
+        &dir,
+        "msd-stiffness",
+    )
+    .unwrap();
+    let sc = msd();
+    let r = tune(&sc, &opts(ControllerName::Pid, 20, 2), &|_, _| {}).unwrap();
+    let starts: Vec<f64> = r.gains.iter().map(|g| g.start).collect();
+    let h = holdout(&sc.file, &sweep, 6, ControllerName::Pid, &starts, &r);
+    assert_eq!(h.runs, 6);
+    assert_eq!(h.untuned.count + h.invalid, 6);
+    assert_eq!(h.tuned.count + h.invalid, 6);
+    assert!(h.tuned_better <= 6);
+    // The same gains on both sides: never better, and the same costs.
+    let same = dzctl_sim::tune::TuneResult {
+        tuned: starts.clone(),
+        ..r.clone()
+    };
+    let h2 = holdout(&sc.file, &sweep, 6, ControllerName::Pid, &starts, &same);
+    assert_eq!(h2.tuned_better, 0);
+    assert_eq!(h2.tuned.mean, h2.untuned.mean);
+    // The drawn plants differ, so the untuned costs spread.
+    assert!(h.untuned.max > h.untuned.min, "{:?}", h.untuned);
+}
