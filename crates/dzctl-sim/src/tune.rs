@@ -51,8 +51,9 @@ use crate::sweep::{stats, Stats, Sweep};
 
 /// The search range factor: a gain `v0` is searched in `[v0/RANGE, v0·RANGE]`.
 pub const RANGE: f64 = 20.0;
-/// Cost of a run that failed, had faulty samples or gave a non-finite metric (the untuned cost
-/// is about 1).
+/// Cost of a run that failed, had faulty samples or gave a non-finite metric (the paper
+/// controller's untuned default cost is 1.1; a controller whose working runs cost more than this
+/// would see failures preferred, so the cost is meant for gains that start near the reference).
 pub const FAILED_COST: f64 = 1.0e3;
 /// Weight of the squared distance of a point outside the normalised box `[0, 1]^n`.
 pub const OUTSIDE_PENALTY: f64 = 100.0;
