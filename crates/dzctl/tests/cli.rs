@@ -366,6 +366,36 @@ fn tune_writes_a_fragment_that_compare_reads_and_names_bad_arguments() {
         c["controllers"][0]["parameters"]["k_p"].as_f64(),
         Some(tuned_kp)
     );
+    // --within-conditions: the constrained and the unconstrained search, and their difference
+    let wc = out.join("wc");
+    let o = dzctl()
+        .arg("tune")
+        .arg(scenario("mass-spring-damper.toml"))
+        .args([
+            "--controller",
+            "paper",
+            "--budget",
+            "8",
+            "--within-conditions",
+            "--out",
+        ])
+        .arg(&wc)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let js: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(wc.join("tune.json")).unwrap()).unwrap();
+    let (c, u) = (
+        js["result"]["tuned_cost"].as_f64().unwrap(),
+        js["unconstrained"]["tuned_cost"].as_f64().unwrap(),
+    );
+    assert_eq!(js["cost_of_conditions"].as_f64(), Some(c - u));
+    let k = &js["result"]["tuned"];
+    assert!(
+        k[0].as_f64().unwrap() * k[1].as_f64().unwrap() > 0.25,
+        "{k}"
+    );
+    assert!(wc.join("history-unconstrained.csv").is_file());
     // bad arguments: exit 2, one line naming the argument, nothing written
     let bad = out.join("bad");
     for (args, needle) in [
