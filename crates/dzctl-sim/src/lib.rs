@@ -38,3 +38,4 @@ pub mod scenario;
 pub mod signal;
 pub mod sweep;
 mod tagged;
+pub mod tune;
