@@ -11,6 +11,7 @@
 //! | [`controller`] | the controllers a run can use: the paper's and the baselines, one interface |
 //! | [`run`] | continuous and sampled-data closed-loop runs |
 //! | [`compare`] | every controller on one scenario: metrics, claims, tables, overlay figures |
+//! | [`pipeline`] | one run from start to written outputs: CSV, figures, claims |
 //! | [`record`] | rows, sinks, CSV |
 //! | [`metrics`] | streaming metrics behind the claims |
 //! | [`claims`] | the claims report |
@@ -30,6 +31,7 @@ pub mod integrate;
 pub mod metrics;
 pub mod outdir;
 pub mod performance;
+pub mod pipeline;
 pub mod ph;
 pub mod plant;
 pub mod record;

@@ -63,6 +63,18 @@ impl<S: Sink + ?Sized> Sink for &mut S {
     }
 }
 
+/// An optional sink: `None` records nothing (an output that was not asked for).
+impl<S: Sink> Sink for Option<S> {
+    fn record(&mut self, row: &Row<'_>) {
+        if let Some(s) = self {
+            s.record(row);
+        }
+    }
+    fn wants_rows(&self) -> bool {
+        self.as_ref().is_some_and(Sink::wants_rows)
+    }
+}
+
 /// A sink that drops everything.
 #[derive(Debug, Default, Clone, Copy)]
 pub struct Discard;
@@ -248,21 +260,34 @@ pub struct CsvSink {
     writer: csv::Writer<std::io::BufWriter<std::fs::File>>,
     path: std::path::PathBuf,
     cell: String,
-    error: Option<String>,
+    error: Option<csv::Error>,
     rows: usize,
+}
+
+/// A time-series CSV file that could not be created or written.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {source}", path.display())]
+pub struct CsvError {
+    /// The file.
+    pub path: std::path::PathBuf,
+    /// What went wrong.
+    #[source]
+    pub source: csv::Error,
 }
 
 impl CsvSink {
     /// Creates the file and writes the header.
     ///
     /// # Errors
-    /// The file cannot be created or written, as text naming the path.
-    pub fn create(path: &Path, extras: &[&str]) -> Result<Self, String> {
-        let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    /// The file cannot be created or written: a [`CsvError`] naming the path.
+    pub fn create(path: &Path, extras: &[&str]) -> Result<Self, CsvError> {
+        let fail = |source| CsvError {
+            path: path.to_path_buf(),
+            source,
+        };
+        let file = std::fs::File::create(path).map_err(|e| fail(csv::Error::from(e)))?;
         let mut writer = csv::Writer::from_writer(std::io::BufWriter::new(file));
-        writer
-            .write_record(column_names(extras))
-            .map_err(|e| format!("{}: {e}", path.display()))?;
+        writer.write_record(column_names(extras)).map_err(fail)?;
         Ok(Self {
             writer,
             path: path.to_path_buf(),
@@ -275,14 +300,20 @@ impl CsvSink {
     /// Flushes the file; returns the number of rows written, or the first write error.
     ///
     /// # Errors
-    /// The first I/O error met while writing, as text naming the path.
-    pub fn finish(mut self) -> Result<usize, String> {
-        if let Some(e) = self.error.take() {
-            return Err(e);
+    /// The first I/O error met while writing: a [`CsvError`] naming the path.
+    pub fn finish(mut self) -> Result<usize, CsvError> {
+        if let Some(source) = self.error.take() {
+            return Err(CsvError {
+                path: self.path,
+                source,
+            });
         }
-        self.writer
-            .flush()
-            .map_err(|e| format!("{}: {e}", self.path.display()))?;
+        if let Err(e) = self.writer.flush() {
+            return Err(CsvError {
+                path: self.path,
+                source: csv::Error::from(e),
+            });
+        }
         Ok(self.rows)
     }
 }
@@ -304,7 +335,7 @@ impl Sink for CsvSink {
         let res = res.and_then(|()| self.writer.write_record(None::<&[u8]>));
         match res {
             Ok(()) => self.rows += 1,
-            Err(e) => self.error = Some(format!("{}: {e}", self.path.display())),
+            Err(e) => self.error = Some(e),
         }
     }
 }
