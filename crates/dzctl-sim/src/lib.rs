@@ -16,6 +16,7 @@
 //! | [`metrics`] | streaming metrics behind the claims |
 //! | [`claims`] | the claims report |
 //! | [`figures`] | the paper's figures (Figures 2–4), drawn with `dzctl_plot` |
+//! | [`study`] | the sampled-data study: runs per sample time, break detection, tables, figures |
 //! | [`sweep`] | Monte-Carlo sweeps: distributions, parallel runs, shards, summaries |
 //! | [`outdir`] | output folders: written aside, locked, renamed into place with a manifest |
 
@@ -38,5 +39,6 @@ pub mod record;
 pub mod run;
 pub mod scenario;
 pub mod signal;
+pub mod study;
 pub mod sweep;
 mod tagged;
