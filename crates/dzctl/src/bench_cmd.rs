@@ -1,26 +1,13 @@
-//! `dzctl bench`: in-process timing of whole scenario runs.
+//! `dzctl bench`: in-process timing of whole scenario runs ([`dzctl_sim::bench`]).
 //!
 //! Each scenario is loaded once, run `--warmup` times untimed, then `--repeats` times, each run
-//! timed on its own with a monotonic clock, without files or plots. `--sink` picks what receives
-//! the output:
-//!
-//! - `discard` (default): [`Discard`] wants no rows, so the run computes none: the solve alone
-//!   (integration and controller), whatever `simulation.output_dt` says;
-//! - `metrics`: a [`MetricsAccumulator`] (what the claims report and sweeps need): every row of the
-//!   output grid is interpolated, its signals evaluated and accumulated;
-//! - `trace`: a full in-memory [`Trace`] of every row (what keeping the trajectory costs).
-//!
-//! The integrator work (steps, right-hand-side evaluations) is that of one run; every run of a
-//! scenario does the same work, with any sink (rows are interpolated, the solver's steps do not
-//! depend on them).
+//! timed on its own, without files or plots. `--sink` picks what receives the output: `discard`
+//! (default, no rows: the solve alone), `metrics` (the streaming metrics of the claims report)
+//! or `trace` (every row kept in memory); see [`dzctl_sim::bench::BenchSink`].
 
-use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::path::PathBuf;
 
-use dzctl_sim::claims::metrics_config;
-use dzctl_sim::metrics::MetricsAccumulator;
-use dzctl_sim::record::{Discard, Trace};
-use dzctl_sim::run::{run as run_scenario, RunError, RunSummary};
+use dzctl_sim::bench::{time_scenario, BenchSink, Timing};
 use dzctl_sim::scenario::Scenario;
 use serde_json::json;
 
@@ -38,30 +25,11 @@ pub enum SinkKind {
 }
 
 impl SinkKind {
-    fn name(self) -> &'static str {
+    fn sink(self) -> BenchSink {
         match self {
-            SinkKind::Discard => "discard",
-            SinkKind::Metrics => "metrics",
-            SinkKind::Trace => "trace",
-        }
-    }
-
-    /// One run of `sc` into a fresh sink of this kind.
-    fn run(self, sc: &Scenario) -> Result<RunSummary, RunError> {
-        match self {
-            SinkKind::Discard => run_scenario(sc, &mut Discard),
-            SinkKind::Metrics => {
-                let mut acc = MetricsAccumulator::new(metrics_config(sc));
-                let s = run_scenario(sc, &mut acc)?;
-                std::hint::black_box(acc.finish());
-                Ok(s)
-            }
-            SinkKind::Trace => {
-                let mut tr = Trace::new(sc.plant.as_plant().extra_names(), 1);
-                let s = run_scenario(sc, &mut tr)?;
-                std::hint::black_box(tr.len());
-                Ok(s)
-            }
+            SinkKind::Discard => BenchSink::Discard,
+            SinkKind::Metrics => BenchSink::Metrics,
+            SinkKind::Trace => BenchSink::Trace,
         }
     }
 }
@@ -87,64 +55,21 @@ pub struct BenchArgs {
     pub json: bool,
 }
 
-/// The timings of one scenario.
-struct Timing {
+/// The timings of one scenario file.
+struct Timed {
     file: PathBuf,
-    name: String,
-    /// Wall time of each timed run (s), sorted.
-    times: Vec<f64>,
-    summary: RunSummary,
     sc: Scenario,
+    timing: Timing,
 }
 
-impl Timing {
-    fn median(&self) -> f64 {
-        median(&self.times)
-    }
-    fn min(&self) -> f64 {
-        self.times[0]
-    }
-    fn max(&self) -> f64 {
-        self.times[self.times.len() - 1]
-    }
-}
-
-/// Median of sorted, non-empty values (mean of the middle two for an even count).
-fn median(sorted: &[f64]) -> f64 {
-    let n = sorted.len();
-    if n % 2 == 1 {
-        sorted[n / 2]
-    } else {
-        0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
-    }
-}
-
-fn time_one(path: &Path, a: &BenchArgs) -> Result<Timing, CliError> {
+fn time_one(path: &std::path::Path, a: &BenchArgs) -> Result<Timed, CliError> {
     let sc = crate::load(path)?;
-    let fail = |e: RunError| CliError::Run(format!("{}: {e}", path.display()));
-    let mut summary = None;
-    for _ in 0..a.warmup {
-        summary = Some(a.sink.run(&sc).map_err(fail)?);
-    }
-    let mut times = Vec::with_capacity(a.repeats as usize);
-    for _ in 0..a.repeats {
-        let t0 = Instant::now();
-        let s = a.sink.run(&sc).map_err(fail)?;
-        times.push(t0.elapsed().as_secs_f64());
-        std::hint::black_box(&s);
-        summary = Some(s);
-    }
-    times.sort_by(f64::total_cmp);
-    #[expect(
-        clippy::expect_used,
-        reason = "clap rejects --repeats 0, so the loop ran"
-    )]
-    Ok(Timing {
+    let timing = time_scenario(&sc, a.sink.sink(), a.warmup, a.repeats)
+        .map_err(|e| CliError::Run(format!("{}: {e}", path.display())))?;
+    Ok(Timed {
         file: path.to_path_buf(),
-        name: sc.file.name.clone(),
-        times,
-        summary: summary.expect("repeats >= 1"),
         sc,
+        timing,
     })
 }
 
@@ -173,17 +98,17 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
         let items: Vec<_> = results
             .iter()
             .map(|r| {
-                let s = &r.summary;
+                let s = &r.timing.summary;
                 let sim = &r.sc.file.simulation;
                 json!({
                     "file": r.file.display().to_string(),
-                    "name": r.name,
-                    "repeats": r.times.len(),
+                    "name": r.sc.file.name,
+                    "repeats": r.timing.times().len(),
                     "warmup": a.warmup,
-                    "median_s": r.median(),
-                    "min_s": r.min(),
-                    "max_s": r.max(),
-                    "times_s": r.times,
+                    "median_s": r.timing.median(),
+                    "min_s": r.timing.min(),
+                    "max_s": r.timing.max(),
+                    "times_s": r.timing.times(),
                     "steps": s.stats.steps,
                     "rhs_evals": s.stats.rhs_evals,
                     "jacobian_evals": s.stats.jacobian_evals,
@@ -199,7 +124,7 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
                 })
             })
             .collect();
-        let doc = json!({ "sink": a.sink.name(), "results": items });
+        let doc = json!({ "sink": a.sink.sink().name(), "results": items });
         let text = serde_json::to_string_pretty(&doc).map_err(|e| CliError::Run(e.to_string()))?;
         outln!("{text}");
         return Ok(());
@@ -215,12 +140,12 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
         "rows"
     );
     for r in &results {
-        let s = &r.summary;
+        let s = &r.timing.summary;
         outln!(
             "{:<24} {:>11} {:>11} {:>7} {:>9} {:>5} {:>9}",
-            r.name,
-            fmt_time(r.median()),
-            fmt_time(r.min()),
+            r.sc.file.name,
+            fmt_time(r.timing.median()),
+            fmt_time(r.timing.min()),
             s.stats.steps,
             s.stats.rhs_evals,
             s.segments,
@@ -231,7 +156,7 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
         "(wall time per run, {} timed runs after {} warm-up, sink `{}`{})",
         a.repeats,
         a.warmup,
-        a.sink.name(),
+        a.sink.sink().name(),
         if a.sink == SinkKind::Discard {
             ": no rows, the solve alone"
         } else {
@@ -239,16 +164,4 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
         }
     );
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::median;
-
-    #[test]
-    fn median_of_odd_and_even_counts() {
-        assert_eq!(median(&[1.0, 2.0, 9.0]), 2.0);
-        assert_eq!(median(&[1.0, 2.0, 4.0, 9.0]), 3.0);
-        assert_eq!(median(&[5.0]), 5.0);
-    }
 }
