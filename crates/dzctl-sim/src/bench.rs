@@ -169,8 +169,8 @@ mod tests {
 
     #[test]
     fn no_timed_run_is_an_error_and_timings_are_sorted() {
-        let sc = Scenario::from_toml_str(include_str!("../../../scenarios/paper-case2.toml"))
-            .unwrap();
+        let sc =
+            Scenario::from_toml_str(include_str!("../../../scenarios/paper-case2.toml")).unwrap();
         assert_eq!(
             time_scenario(&sc, BenchSink::Discard, 0, 0).unwrap_err(),
             BenchError::NoRepeats

@@ -167,7 +167,11 @@ pub fn run_into(
     let report = evaluate(sc, &acc.finish());
     if let Some(trace) = trace {
         progress(Stage::Plotting);
-        files.extend(write_figures(&trace, &FigureContext::for_scenario(sc), dir)?);
+        files.extend(write_figures(
+            &trace,
+            &FigureContext::for_scenario(sc),
+            dir,
+        )?);
     }
     if opts.claims {
         write(dir.join("claims.md"), &to_markdown(&report), &mut files)?;

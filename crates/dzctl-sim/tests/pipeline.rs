@@ -71,7 +71,10 @@ fn everything_is_written_and_matches_a_direct_run() {
     assert_eq!(summary.rows, out.summary.rows);
     for name in ["t", "x1", "u", "e1"] {
         let (a, b) = (csv.column(name).unwrap(), direct.column(name).unwrap());
-        assert!(a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()), "{name}");
+        assert!(
+            a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()),
+            "{name}"
+        );
     }
 
     // The claims are those of the run's metrics.

@@ -392,7 +392,6 @@ pub fn study_scenario(
     })
 }
 
-
 impl ScenarioStudy {
     /// The one-line verdict: `breaks from TS = 0.5 min`, with the larger sample times that do
     /// not break, or `does not break up to TS = …`.
@@ -495,8 +494,8 @@ mod tests {
 
     #[test]
     fn breaking_is_judged_against_the_reference() {
-        let sc =
-            Scenario::from_toml_str(include_str!("../../../../scenarios/paper-case2.toml")).unwrap();
+        let sc = Scenario::from_toml_str(include_str!("../../../../scenarios/paper-case2.toml"))
+            .unwrap();
         let eps = sc.params.eps;
         let inside = row(0.0, |m| {
             m.max_abs_e1_settled = 0.2 * eps;
@@ -590,12 +589,15 @@ mod tests {
 
     #[test]
     fn bad_sample_times_are_input_errors() {
-        let sc =
-            Scenario::from_toml_str(include_str!("../../../../scenarios/paper-case2.toml")).unwrap();
+        let sc = Scenario::from_toml_str(include_str!("../../../../scenarios/paper-case2.toml"))
+            .unwrap();
         let list = [(PathBuf::from("case2.toml"), sc)];
         for bad in [0.0, -1e-3, f64::NAN, f64::INFINITY] {
             let e = check_sample_times(&[1e-3, bad], &list).unwrap_err();
-            assert!(matches!(e, SampleTimeError::NotPositive { .. }), "{bad}: {e}");
+            assert!(
+                matches!(e, SampleTimeError::NotPositive { .. }),
+                "{bad}: {e}"
+            );
         }
         let e = check_sample_times(&[13.0], &list).unwrap_err();
         assert!(matches!(e, SampleTimeError::BeyondHorizon { .. }), "{e}");

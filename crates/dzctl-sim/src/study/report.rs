@@ -210,7 +210,6 @@ pub fn to_csv(studies: &[ScenarioStudy]) -> String {
     s
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
