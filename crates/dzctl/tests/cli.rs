@@ -312,3 +312,33 @@ fn run_with_a_baseline_writes_its_series_and_metrics() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("`lqr`"));
 }
+
+#[test]
+fn sampling_study_names_the_flag_and_file_of_a_bad_sample_time() {
+    let out = tmp("study-bad-ts");
+    let case2 = scenario("paper-case2.toml");
+    for (args, flag, needle) in [
+        (vec!["--ts", "0"], "--ts", "must be a finite number > 0"),
+        (
+            vec!["--ts", "0.1", "--trace-ts", "13"],
+            "--trace-ts",
+            "paper-case2.toml",
+        ),
+    ] {
+        let o = dzctl()
+            .arg("sampling-study")
+            .arg(&case2)
+            .args(&args)
+            .arg("--out")
+            .arg(out.join("s"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.contains(&format!("{flag}: ")), "{err}");
+        assert!(err.contains(needle), "{err}");
+        assert!(!out.join("s").exists());
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
