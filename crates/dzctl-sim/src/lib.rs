@@ -11,15 +11,19 @@
 //! | [`controller`] | the controllers a run can use: the paper's and the baselines, one interface |
 //! | [`run`] | continuous and sampled-data closed-loop runs |
 //! | [`compare`] | every controller on one scenario: metrics, claims, tables, overlay figures |
+//! | [`pipeline`] | one run from start to written outputs: CSV, figures, claims |
 //! | [`record`] | rows, sinks, CSV |
 //! | [`metrics`] | streaming metrics behind the claims |
 //! | [`claims`] | the claims report |
 //! | [`figures`] | the paper's figures (Figures 2–4), drawn with `dzctl_plot` |
+//! | [`study`] | the sampled-data study: runs per sample time, break detection, tables, figures |
+//! | [`bench`] | in-process timing of whole runs |
 //! | [`sweep`] | Monte-Carlo sweeps: distributions, parallel runs, shards, summaries |
 //! | [`outdir`] | output folders: written aside, locked, renamed into place with a manifest |
 
 #![forbid(unsafe_code)]
 
+pub mod bench;
 pub mod claims;
 pub mod command;
 pub mod compare;
@@ -31,11 +35,13 @@ pub mod metrics;
 pub mod outdir;
 pub mod performance;
 pub mod ph;
+pub mod pipeline;
 pub mod plant;
 pub mod record;
 pub mod run;
 pub mod scenario;
 pub mod signal;
+pub mod study;
 pub mod sweep;
 mod tagged;
 pub mod tune;
