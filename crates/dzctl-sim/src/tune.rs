@@ -891,6 +891,15 @@ pub fn tune(
     let file = &sc.file;
     let mut gains = search_space(file, name)?;
     let n = gains.len();
+    if opts.budget > MAX_BUDGET {
+        return Err(TuneError::Argument {
+            arg: "--budget",
+            message: format!(
+                "{} is above the limit of {MAX_BUDGET} cost evaluations",
+                opts.budget
+            ),
+        });
+    }
     if opts.budget < n + 1 {
         return Err(TuneError::Argument {
             arg: "--budget",
@@ -1109,6 +1118,24 @@ pub fn merge_text(text: &str, fragment: &str) -> Result<String, ScenarioError> {
         message: e.to_string(),
     })
 }
+
+/// The scenario of a merged text ([`merge_text`]), validated from its value tree: errors name the
+/// dotted field, without a line number (the merged text is not a file the user has, so a line
+/// of it would point nowhere).
+///
+/// # Errors
+/// Not TOML, or any validation error of the scenario.
+pub fn merged_scenario(text: &str) -> Result<Scenario, ScenarioError> {
+    let table = text.parse::<toml::Table>().map_err(|e| ScenarioError {
+        file: None,
+        field: "params".into(),
+        message: format!("not TOML: {}", e.message()),
+    })?;
+    Scenario::from_file(crate::scenario::file_from_value(toml::Value::Table(table))?)
+}
+
+/// Most cost evaluations one tune may spend.
+pub const MAX_BUDGET: usize = 1_000_000;
 
 /// The tuned and the untuned gains judged on held-out plants: the first `runs` draws of a
 /// Monte-Carlo sweep (issue 11: "tune on the nominal plant, then evaluate on a held-out

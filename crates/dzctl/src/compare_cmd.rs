@@ -52,7 +52,7 @@ pub fn run(a: CompareArgs) -> Result<(), CliError> {
             text = merged;
             inputs.push(InputFile::from_bytes(file, &bytes));
         }
-        sc = dzctl_sim::scenario::Scenario::from_toml_str(&text).map_err(|mut e| {
+        sc = dzctl_sim::tune::merged_scenario(&text).map_err(|mut e| {
             e.file = Some(format!("{source} with --params"));
             CliError::Input(e.to_string())
         })?;

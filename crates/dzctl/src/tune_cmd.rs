@@ -158,6 +158,13 @@ pub fn run(a: TuneArgs) -> Result<(), CliError> {
     let n = dzctl_sim::tune::search_space(&sc.file, controller)
         .map(|g| g.len())
         .unwrap_or(0);
+    if a.budget > dzctl_sim::tune::MAX_BUDGET {
+        return Err(CliError::Input(format!(
+            "--budget: {} is above the limit of {} cost evaluations",
+            a.budget,
+            dzctl_sim::tune::MAX_BUDGET
+        )));
+    }
     if a.budget < n + 1 {
         return Err(CliError::Input(format!(
             "--budget: {} is too small: the {controller} controller has {n} gains and the \

@@ -406,6 +406,10 @@ fn tune_writes_a_fragment_that_compare_reads_and_names_bad_arguments() {
         (vec!["--controller", "lqr"], "`lqr`"),
         (vec!["--controller", "pid", "--budget", "0"], "--budget"),
         (vec!["--controller", "pid", "--budget", "3"], "--budget"),
+        (
+            vec!["--controller", "pid", "--budget", "100000000000"],
+            "above the limit",
+        ),
         (vec!["--controller", "pid", "--cost", "mse"], "`mse`"),
         (
             vec!["--controller", "smc", "--within-conditions"],
@@ -470,4 +474,30 @@ fn sampling_study_names_the_flag_and_file_of_a_bad_sample_time() {
         assert!(!out.join("s").exists());
     }
     let _ = std::fs::remove_dir_all(&out);
+}
+
+/// A bad value in a `--params` fragment is named by its dotted field, without a line number of
+/// the merged text (which is no file of the user's).
+#[test]
+fn a_bad_params_fragment_names_the_field_not_a_merged_line() {
+    let d = tmp("bad-params");
+    let frag = d.join("frag.toml");
+    std::fs::write(&frag, "[controllers.pid]\nk_p = \"a\"\n").unwrap();
+    let o = dzctl()
+        .arg("compare")
+        .arg(scenario("mass-spring-damper.toml"))
+        .arg("--params")
+        .arg(&frag)
+        .arg("--out")
+        .arg(d.join("out"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("controllers.pid.k_p") && e.contains("invalid type"),
+        "{e}"
+    );
+    assert!(!e.contains("(line "), "{e}");
+    assert!(!d.join("out").exists());
 }
