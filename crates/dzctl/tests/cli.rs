@@ -501,3 +501,35 @@ fn a_bad_params_fragment_names_the_field_not_a_merged_line() {
     assert!(!e.contains("(line "), "{e}");
     assert!(!d.join("out").exists());
 }
+
+/// The shipped `tuned/paper-case2-pid.toml` is what its documented command gives, bit for bit.
+#[test]
+fn the_shipped_tuned_gains_are_what_tune_gives() {
+    let d = tmp("tuned-fresh");
+    let o = dzctl()
+        .arg("tune")
+        .arg(scenario("paper-case2.toml"))
+        .args([
+            "--controller",
+            "pid",
+            "--budget",
+            "100",
+            "--seed",
+            "1",
+            "--out",
+        ])
+        .arg(d.join("t"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let got = std::fs::read_to_string(d.join("t/tuned.toml")).unwrap();
+    let shipped = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tuned/paper-case2-pid.toml"),
+    )
+    .unwrap();
+    assert_eq!(
+        got, shipped,
+        "tuned/paper-case2-pid.toml is out of date (tuned/README.md)"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
