@@ -29,7 +29,7 @@ pub use figures::{study_figure, trace_figure};
 pub use report::{fmt_ts, to_csv, to_markdown};
 
 /// Most controller samples one run may take (`horizon / TS`).
-pub const MAX_SAMPLES: f64 = 5.0e7;
+pub const MAX_SAMPLES: f64 = crate::scenario::limits::MAX_POINTS;
 
 /// A sample time refused for a study.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
