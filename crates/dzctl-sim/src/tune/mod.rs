@@ -47,7 +47,6 @@ use crate::compare::{measure, CompareError};
 use crate::controller::ControllerName;
 use crate::performance::WindowMetrics;
 use crate::scenario::{Scenario, ScenarioError, ScenarioFile};
-use crate::sweep::{stats, Stats, Sweep};
 
 /// The search range factor: a gain `v0` is searched in `[v0/RANGE, v0·RANGE]`.
 pub const RANGE: f64 = 20.0;
@@ -868,17 +867,13 @@ where
 /// The spread of the cost over the simplex below which the search stops.
 const SD_TOLERANCE: f64 = 1e-9;
 
-/// Tunes `opts.controller` on `sc` (see the module docs). `progress(evaluation, cost)` is called
-/// after every evaluation.
+/// Checks a tune before anything runs: `--within-conditions` only for the paper controller, the
+/// controller's table and gains ([`search_space`], returned), and a budget of at least `n + 1`
+/// evaluations for `n` gains (the initial simplex) and at most [`MAX_BUDGET`].
 ///
 /// # Errors
-/// A bad argument ([`TuneError::Argument`]: budget below `n + 1` for `n` gains,
-/// `--within-conditions` for a baseline), a missing table, or an untuned run that fails.
-pub fn tune(
-    sc: &Scenario,
-    opts: &TuneOptions,
-    progress: &(dyn Fn(usize, f64) + Sync),
-) -> Result<TuneResult, TuneError> {
+/// [`TuneError::Argument`] naming the argument, or the scenario's missing or invalid table.
+pub fn check(sc: &Scenario, opts: &TuneOptions) -> Result<Vec<Gain>, TuneError> {
     let name = opts.controller;
     if opts.within_conditions && name != ControllerName::Paper {
         return Err(TuneError::Argument {
@@ -888,8 +883,7 @@ pub fn tune(
             ),
         });
     }
-    let file = &sc.file;
-    let mut gains = search_space(file, name)?;
+    let gains = search_space(&sc.file, name)?;
     let n = gains.len();
     if opts.budget > MAX_BUDGET {
         return Err(TuneError::Argument {
@@ -911,6 +905,24 @@ pub fn tune(
             ),
         });
     }
+    Ok(gains)
+}
+
+/// Tunes `opts.controller` on `sc` (see the module docs). `progress(evaluation, cost)` is called
+/// after every evaluation.
+///
+/// # Errors
+/// A bad argument ([`TuneError::Argument`]: budget below `n + 1` for `n` gains,
+/// `--within-conditions` for a baseline), a missing table, or an untuned run that fails.
+pub fn tune(
+    sc: &Scenario,
+    opts: &TuneOptions,
+    progress: &(dyn Fn(usize, f64) + Sync),
+) -> Result<TuneResult, TuneError> {
+    let name = opts.controller;
+    let file = &sc.file;
+    let mut gains = check(sc, opts)?;
+    let n = gains.len();
     let conditions = opts.within_conditions.then(|| Conditions::of(file));
     if let Some(c) = conditions {
         // k_f > ε (eq. 90) and room for k_c1·k_c2 ≥ B (eq. 96) within the box.
@@ -1059,142 +1071,13 @@ pub fn apply(file: &ScenarioFile, name: ControllerName, gains: &[f64]) -> Scenar
     f
 }
 
-/// The history as CSV: `evaluation,cost,GAIN…,failed`.
-#[must_use]
-pub fn history_csv(r: &TuneResult) -> String {
-    let mut s = String::from("evaluation,cost");
-    for g in &r.gains {
-        s.push(',');
-        s.push_str(g.name);
-    }
-    s.push_str(",failed\n");
-    for e in &r.history {
-        s.push_str(&format!("{},{:e}", e.index, e.cost));
-        for v in &e.gains {
-            s.push_str(&format!(",{v:e}"));
-        }
-        let f = e
-            .failed
-            .as_deref()
-            .unwrap_or("")
-            .replace(['"', '\n', ','], " ");
-        s.push_str(&format!(",{f}\n"));
-    }
-    s
-}
-
-/// Merges `fragment` into `base` table by table: a key of the fragment replaces the base's, a
-/// table of both is merged recursively (how a `tuned.toml` fragment reaches a scenario).
-pub fn merge_tables(base: &mut toml::Table, fragment: &toml::Table) {
-    for (k, v) in fragment {
-        match (base.get_mut(k), v) {
-            (Some(toml::Value::Table(b)), toml::Value::Table(f)) => merge_tables(b, f),
-            _ => {
-                base.insert(k.clone(), v.clone());
-            }
-        }
-    }
-}
-
-/// A scenario's text with the tables of a parameter fragment (`tuned.toml` of `dzctl tune`)
-/// merged in ([`merge_tables`]), as TOML text (comments are not kept).
-///
-/// # Errors
-/// Either text is not TOML (field `scenario` or `params`).
-pub fn merge_text(text: &str, fragment: &str) -> Result<String, ScenarioError> {
-    let parse = |t: &str, what: &str| {
-        t.parse::<toml::Table>().map_err(|e| ScenarioError {
-            file: None,
-            field: what.to_string(),
-            message: format!("not TOML: {}", e.message()),
-        })
-    };
-    let mut base = parse(text, "scenario")?;
-    let frag = parse(fragment, "params")?;
-    merge_tables(&mut base, &frag);
-    toml::to_string(&base).map_err(|e| ScenarioError {
-        file: None,
-        field: "params".into(),
-        message: e.to_string(),
-    })
-}
-
-/// The scenario of a merged text ([`merge_text`]), validated from its value tree: errors name the
-/// dotted field, without a line number (the merged text is not a file the user has, so a line
-/// of it would point nowhere).
-///
-/// # Errors
-/// Not TOML, or any validation error of the scenario.
-pub fn merged_scenario(text: &str) -> Result<Scenario, ScenarioError> {
-    let table = text.parse::<toml::Table>().map_err(|e| ScenarioError {
-        file: None,
-        field: "params".into(),
-        message: format!("not TOML: {}", e.message()),
-    })?;
-    Scenario::from_file(crate::scenario::file_from_value(toml::Value::Table(table))?)
-}
-
 /// Most cost evaluations one tune may spend.
 pub const MAX_BUDGET: usize = 1_000_000;
 
-/// The tuned and the untuned gains judged on held-out plants: the first `runs` draws of a
-/// Monte-Carlo sweep (issue 11: "tune on the nominal plant, then evaluate on a held-out
-/// Monte-Carlo set of perturbed plants"), each with the cost of the tune (normalised by the
-/// nominal paper controller's run, as in the tune).
-#[derive(Clone, Debug, Serialize)]
-pub struct Holdout {
-    /// The sweep's name.
-    pub sweep: String,
-    /// Draws evaluated.
-    pub runs: usize,
-    /// Cost of the untuned gains over the draws (failed draws cost [`FAILED_COST`]).
-    pub untuned: Stats,
-    /// Cost of the tuned gains over the draws.
-    pub tuned: Stats,
-    /// Draws where the tuned gains cost less.
-    pub tuned_better: usize,
-    /// Draws that failed with the untuned gains.
-    pub untuned_failed: usize,
-    /// Draws that failed with the tuned gains.
-    pub tuned_failed: usize,
-    /// Draws whose scenario was invalid (left out).
-    pub invalid: usize,
-}
+mod fragment;
+mod holdout;
+mod report;
 
-/// Evaluates the untuned (`untuned`, the scenario's gains) and the tuned gains of `r` on the
-/// first `runs` draws of `sweep` (in parallel; the plants and sensor seeds are the sweep's; the
-/// baselines' tables are those of the tuned scenario `base`, and the tuned gains are set into
-/// each drawn scenario).
-#[must_use]
-pub fn holdout(
-    base: &ScenarioFile,
-    sweep: &Sweep,
-    runs: usize,
-    name: ControllerName,
-    untuned: &[f64],
-    r: &TuneResult,
-) -> Holdout {
-    let runs = runs.min(sweep.runs);
-    let pairs: Vec<Option<(f64, bool, f64, bool)>> = (0..runs)
-        .into_par_iter()
-        .map(|i| {
-            let mut file = sweep.scenario(&sweep.draw(i)).ok()?.file;
-            file.controllers = base.controllers.clone();
-            let sc = Scenario::from_file(file).ok()?;
-            let (cu, fu, _) = evaluate(&sc.file, name, r.cost, &r.normalisers, untuned);
-            let (ct, ft, _) = evaluate(&sc.file, name, r.cost, &r.normalisers, &r.tuned);
-            Some((cu, fu.is_some(), ct, ft.is_some()))
-        })
-        .collect();
-    let ok: Vec<_> = pairs.iter().flatten().collect();
-    Holdout {
-        sweep: sweep.name.clone(),
-        runs,
-        untuned: stats(ok.iter().map(|p| p.0)),
-        tuned: stats(ok.iter().map(|p| p.2)),
-        tuned_better: ok.iter().filter(|p| p.2 < p.0).count(),
-        untuned_failed: ok.iter().filter(|p| p.1).count(),
-        tuned_failed: ok.iter().filter(|p| p.3).count(),
-        invalid: runs - ok.len(),
-    }
-}
+pub use fragment::{merge_tables, merge_text, merged_scenario};
+pub use holdout::{holdout, Holdout};
+pub use report::{history_csv, TuneReport};
