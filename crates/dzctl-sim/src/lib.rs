@@ -17,7 +17,7 @@
 //! | [`claims`] | the claims report |
 //! | [`figures`] | the paper's figures (Figures 2–4), drawn with `dzctl_plot` |
 //! | [`study`] | the sampled-data study: runs per sample time, break detection, tables, figures |
-//! | [`bench`] | in-process timing of whole runs |
+//! | [`bench`](mod@bench) | in-process timing of whole runs |
 //! | [`sweep`] | Monte-Carlo sweeps: distributions, parallel runs, shards, summaries |
 //! | [`outdir`] | output folders: written aside, locked, renamed into place with a manifest |
 

@@ -592,7 +592,7 @@ impl Scenario {
 }
 
 /// Parses a scenario file's text. Every error names the dotted path of the field (through tagged
-/// tables too, see [`crate::tagged`]) and, where the parser knows it, the line.
+/// tables too, see the `tagged` module) and, where the parser knows it, the line.
 ///
 /// # Errors
 /// Syntax errors, unknown fields, wrong types, missing fields.
