@@ -826,17 +826,15 @@ fn run_controller_continuous(
             if t1 > t0 {
                 let mut bad = None;
                 let mut rows = 0usize;
-                let mut dcl = vec![0.0; nc];
-                let mut ownl = [0.0; MAX_OWN];
                 let s = integrate_segment(&ode, &opts, t0, t1, &mut y, &times, |t, yy| {
                     let (te, tp) = ode.times(t);
-                    let (core, r) = ode.eval(te, tp, yy, &mut dcl, &mut ownl);
+                    let (core, r) = ode.eval(te, tp, yy, &mut dc, &mut own);
                     let row = ControllerRow {
                         t,
                         x: &yy[..n],
                         r,
                         core,
-                        own: &ownl[..k_own],
+                        own: &own[..k_own],
                         closed,
                         faulty: false,
                     };
