@@ -187,11 +187,11 @@ fn cmd_run(
     for c in &w.report.claims {
         outln!(
             "  [{}] {}",
-            match c.status {
-                dzctl_sim::claims::Status::Holds => "holds",
-                dzctl_sim::claims::Status::Fails => "FAILS",
-                dzctl_sim::claims::Status::NotApplicable => "not applicable",
-                _ => "not evaluated",
+            // a failure in capitals, the rest as the reports write them
+            if c.status == dzctl_sim::claims::Status::Fails {
+                "FAILS"
+            } else {
+                c.status.as_str()
             },
             c.id
         );
