@@ -533,3 +533,29 @@ fn the_shipped_tuned_gains_are_what_tune_gives() {
     );
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// `dzctl run` prints each claim's verdict as the report has it: a claim whose window holds no
+/// data is "not evaluated", never "holds".
+#[test]
+fn run_prints_not_evaluated_for_a_claim_without_data() {
+    let d = tmp("not-evaluated");
+    let text = std::fs::read_to_string(scenario("paper-case2.toml")).unwrap();
+    let f = d.join("s.toml");
+    assert!(text.contains("settle_time = 1.0"));
+    std::fs::write(&f, text.replace("settle_time = 1.0", "settle_time = 100.0")).unwrap();
+    let o = dzctl()
+        .arg("run")
+        .arg(&f)
+        .arg("--out")
+        .arg(d.join("out"))
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        out.contains("[not evaluated] tracking_e1_converges"),
+        "{out}"
+    );
+    assert!(!out.contains("[holds] tracking_e1_converges"), "{out}");
+    let _ = std::fs::remove_dir_all(&d);
+}
