@@ -3,13 +3,13 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use dzctl_sim::claims::{evaluate, metrics_config, to_markdown, ClaimsReport};
-use dzctl_sim::figures::{plot_decimation, write_figures, FigureContext};
-use dzctl_sim::metrics::MetricsAccumulator;
+use dzctl_sim::claims::{to_markdown, ClaimsReport};
+use dzctl_sim::controller::ControllerName;
+use dzctl_sim::pipeline::{run_into, scenario_for, simulate, Options, PipelineError, Record};
 use dzctl_sim::record::Trace;
 use dzctl_sim::run::RunSummary;
 use dzctl_sim::scenario::Scenario;
-use numpy::{PyArray1, PyArrayMethods};
+use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -50,25 +50,38 @@ pub struct Run {
     summary: RunSummary,
 }
 
-/// Runs `sc` into a full trace and the claims report, without the GIL.
-fn simulate(py: Python<'_>, sc: &Scenario) -> PyResult<(Trace, ClaimsReport, RunSummary)> {
+/// Runs `sc` with its controller into a full trace and the claims report, without the GIL.
+fn simulate_full(py: Python<'_>, sc: &Scenario) -> PyResult<(Trace, ClaimsReport, RunSummary)> {
     let res = py.detach(|| {
-        let plant = sc.plant.as_plant();
-        let mut sink = (
-            Trace::new(plant.extra_names(), 1),
-            MetricsAccumulator::new(metrics_config(sc)),
-        );
-        let summary =
-            dzctl_sim::run::run(sc, &mut sink).map_err(|e| format!("{}: {e}", sc.file.name))?;
-        let report = evaluate(sc, &sink.1.finish());
-        Ok::<_, String>((sink.0, report, summary))
+        let ctrl = dzctl_sim::controller::build(sc, sc.file.simulation.controller)
+            .map_err(|e| e.to_string())?;
+        let rec = Record {
+            trace_every: Some(1),
+            ..Record::default()
+        };
+        let run = simulate(sc, ctrl.as_ref(), rec).map_err(|e| format!("{}: {e}", sc.file.name))?;
+        Ok::<_, String>((
+            run.trace.unwrap_or_else(|| Trace::new(1)),
+            run.report,
+            run.summary,
+        ))
     });
     res.map_err(errors::run)
 }
 
+/// A pipeline error as a Python exception: a refused option is a `ScenarioError`, a failed run a
+/// `RunError`, anything else an `OutputError`.
+fn pipeline_err(py: Python<'_>, e: &PipelineError) -> PyErr {
+    match e {
+        PipelineError::SampleTime(s) | PipelineError::Controller(s) => errors::scenario(py, s),
+        PipelineError::Run(_) | PipelineError::Metrics { .. } => errors::run(e.to_string()),
+        _ => errors::output(e.to_string()),
+    }
+}
+
 impl Run {
     fn new(py: Python<'_>, scenario: Scenario) -> PyResult<Self> {
-        let (trace, report, summary) = simulate(py, &scenario)?;
+        let (trace, report, summary) = simulate_full(py, &scenario)?;
         let ts = PyDict::new(py);
         let write = pyo3::intern!(py, "setflags");
         for (name, col) in trace.names.iter().zip(trace.columns) {
@@ -86,54 +99,28 @@ impl Run {
         })
     }
 
-    /// The time series as a trace again, keeping every `every`-th row.
-    fn trace(&self, py: Python<'_>, every: usize) -> PyResult<Trace> {
-        let extras = self.scenario.plant.as_plant().extra_names();
-        let mut tr = Trace::new(extras, 1);
-        let ts = self.timeseries.bind(py);
-        for (name, col) in self.names.iter().zip(tr.columns.iter_mut()) {
-            let item = ts
-                .get_item(name)?
-                .ok_or_else(|| errors::output(format!("timeseries has no column `{name}`")))?;
-            let a = item.cast::<PyArray1<f64>>()?.readonly();
-            *col = a
-                .as_slice()?
-                .iter()
-                .step_by(every.max(1))
-                .copied()
-                .collect();
-        }
-        Ok(tr)
-    }
-
-    fn write_figures_into(&self, py: Python<'_>, dir: &Path) -> PyResult<Vec<PathBuf>> {
-        let tr = self.trace(py, plot_decimation(&self.scenario))?;
+    /// Writes through the pipeline of `dzctl run` ([`dzctl_sim::pipeline::run_into`]): the
+    /// scenario runs again (a run is deterministic: the same rows, bit for bit) and the files
+    /// asked for by `opts` are written into `dir`, created if needed.
+    fn write_through_pipeline(
+        &self,
+        py: Python<'_>,
+        dir: &Path,
+        opts: &Options,
+    ) -> PyResult<Vec<PathBuf>> {
         let sc = &self.scenario;
-        py.detach(|| {
+        let out = py.detach(|| {
             std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-            write_figures(&tr, &FigureContext::for_scenario(sc), dir).map_err(|e| e.to_string())
-        })
-        .map_err(errors::output)
+            Ok::<_, String>(run_into(sc, dir, opts, &|_| {}))
+        });
+        match out.map_err(errors::output)? {
+            Ok(o) => Ok(o.files),
+            Err(e) => Err(pipeline_err(py, &e)),
+        }
     }
 
     fn write_into(&self, py: Python<'_>, dir: &Path) -> PyResult<Vec<PathBuf>> {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| errors::output(format!("{}: {e}", dir.display())))?;
-        let csv = dir.join("timeseries.csv");
-        let tr = self.trace(py, 1)?;
-        py.detach(|| tr.write_csv(&csv)).map_err(errors::output)?;
-        let mut files = vec![csv];
-        files.extend(self.write_figures_into(py, dir)?);
-        let md = dir.join("claims.md");
-        std::fs::write(&md, to_markdown(&self.report))
-            .map_err(|e| errors::output(format!("{}: {e}", md.display())))?;
-        files.push(md);
-        let js = dir.join("claims.json");
-        let text = serde_json::to_string_pretty(&self.report)
-            .map_err(|e| errors::output(e.to_string()))?;
-        std::fs::write(&js, text).map_err(|e| errors::output(format!("{}: {e}", js.display())))?;
-        files.push(js);
-        Ok(files)
+        self.write_through_pipeline(py, dir, &Options::default())
     }
 }
 
@@ -251,14 +238,22 @@ impl Run {
             .call1((self.timeseries.bind(py), py.None(), self.names.clone()))
     }
 
-    /// Writes the figures `dzctl run` draws (`observer.png|svg`, `controller.png|svg`) into
-    /// `out_dir` (created if needed); returns the paths.
+    /// Writes the figures `dzctl run` draws (`observer.png|svg` and `controller.png|svg` for
+    /// the paper's controller, `overlay.png|svg` for a baseline) into `out_dir` (created if
+    /// needed); returns the paths. The scenario runs again through `dzctl run`'s pipeline.
     fn figures(&self, py: Python<'_>, out_dir: PathBuf) -> PyResult<Vec<PathBuf>> {
-        self.write_figures_into(py, &out_dir)
+        let opts = Options {
+            timeseries: false,
+            claims: false,
+            ..Options::default()
+        };
+        self.write_through_pipeline(py, &out_dir, &opts)
     }
 
     /// Writes what `dzctl run --out out_dir` writes: `timeseries.csv`, the figures,
-    /// `claims.md`, `claims.json`; returns the paths.
+    /// `claims.md`, `claims.json` (and `result.json` for a baseline); returns the paths. The
+    /// scenario runs again through `dzctl run`'s pipeline (a run is deterministic: the files
+    /// hold the rows of `timeseries`, bit for bit).
     fn write(&self, py: Python<'_>, out_dir: PathBuf) -> PyResult<Vec<PathBuf>> {
         self.write_into(py, &out_dir)
     }
@@ -282,21 +277,29 @@ impl Run {
     }
 }
 
-fn with_sample_time(py: Python<'_>, sc: Scenario, ts: Option<f64>) -> PyResult<Scenario> {
-    match ts {
-        None => Ok(sc),
-        Some(ts) => sc
-            .with_sample_time(ts)
-            .map_err(|e| errors::scenario(py, &e)),
-    }
+/// The controller called `name`, as a `ScenarioError` on field `controller` when dzctl has none.
+fn controller_name(py: Python<'_>, name: Option<&str>) -> PyResult<Option<ControllerName>> {
+    name.map(|n| {
+        ControllerName::parse(n).ok_or_else(|| {
+            let e = dzctl_sim::scenario::ScenarioError {
+                file: None,
+                field: "controller".into(),
+                message: dzctl_sim::compare::UnknownController { name: n.into() }.to_string(),
+            };
+            errors::scenario(py, &e)
+        })
+    })
+    .transpose()
 }
 
 /// Runs a scenario and returns a `Run`.
 ///
 /// `scenario` is a path to a scenario file, a TOML string, or a dict with the structure of a
 /// file (docs/scenarios.md). `sample_time`, when given, runs the sampled-data controller with
-/// that sample time (zero-order hold), as `dzctl run --sample-time`. The GIL is released while
-/// the scenario runs.
+/// that sample time (zero-order hold), as `dzctl run --sample-time`; `controller` runs that
+/// controller (`paper`, `pid`, `adrc`, `smc`, `dsc`) instead of the scenario's
+/// `simulation.controller`, as `dzctl run --controller`. The GIL is released while the scenario
+/// runs.
 ///
 /// Raises `ScenarioError` for an invalid scenario (the message names file, field and value)
 /// and `RunError` when the run cannot finish.
@@ -304,9 +307,19 @@ fn with_sample_time(py: Python<'_>, sc: Scenario, ts: Option<f64>) -> PyResult<S
 /// >>> r = dzctl.run("scenarios/paper-case2.toml")
 /// >>> r.timeseries["x1"][-1]
 #[pyfunction]
-#[pyo3(signature = (scenario, *, sample_time = None))]
-pub fn run(py: Python<'_>, scenario: &Bound<'_, PyAny>, sample_time: Option<f64>) -> PyResult<Run> {
-    let sc = with_sample_time(py, input::scenario(scenario)?, sample_time)?;
+#[pyo3(signature = (scenario, *, sample_time = None, controller = None))]
+pub fn run(
+    py: Python<'_>,
+    scenario: &Bound<'_, PyAny>,
+    sample_time: Option<f64>,
+    controller: Option<&str>,
+) -> PyResult<Run> {
+    let opts = Options {
+        sample_time,
+        controller: controller_name(py, controller)?,
+        ..Options::default()
+    };
+    let sc = scenario_for(&input::scenario(scenario)?, &opts).map_err(|e| pipeline_err(py, &e))?;
     Run::new(py, sc)
 }
 

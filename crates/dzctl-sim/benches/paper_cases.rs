@@ -71,7 +71,7 @@ fn bench_cases(c: &mut Criterion) {
         });
         g.bench_function("trace", |b| {
             b.iter(|| {
-                let mut tr = Trace::new(sc.plant.as_plant().extra_names(), 1);
+                let mut tr = Trace::new(1);
                 run(black_box(&sc), &mut tr).expect("run");
                 black_box(tr.len())
             });

@@ -59,7 +59,7 @@ impl BenchSink {
                 Ok(s)
             }
             Self::Trace => {
-                let mut tr = Trace::new(sc.plant.as_plant().extra_names(), 1);
+                let mut tr = Trace::new(1);
                 let s = run_scenario(sc, &mut tr)?;
                 std::hint::black_box(tr.len());
                 Ok(s)

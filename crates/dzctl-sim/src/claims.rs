@@ -4,6 +4,7 @@
 use dzctl_core::{condition_report, Condition, Params, Verdict};
 use serde::{Deserialize, Serialize};
 
+use crate::controller::SimController;
 use crate::metrics::{Metrics, MetricsConfig};
 use crate::scenario::Scenario;
 
@@ -589,6 +590,22 @@ pub fn evaluate(sc: &Scenario, m: &Metrics) -> ClaimsReport {
         },
         claims,
         metrics: m.clone(),
+    }
+}
+
+/// The report of a run by `ctrl`: [`evaluate`] for a controller with the paper's signals; for
+/// any other, the run's health and metrics, no sufficient conditions (they are the paper's
+/// design's) and every claim [`not_applicable`].
+#[must_use]
+pub fn judge(sc: &Scenario, ctrl: &dyn SimController, m: &Metrics) -> ClaimsReport {
+    let report = evaluate(sc, m);
+    if ctrl.has_paper_signals() {
+        return report;
+    }
+    ClaimsReport {
+        conditions: Vec::new(),
+        claims: not_applicable(sc, ctrl.name()),
+        ..report
     }
 }
 

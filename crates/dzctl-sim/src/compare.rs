@@ -19,16 +19,15 @@ use std::path::{Path, PathBuf};
 use dzctl_plot::{render_figure, Band, Figure, LineStyle, Panel, PlotError, Series, VLine};
 use serde::Serialize;
 
-use crate::claims::{self, Claim, Status};
+use crate::claims::{Claim, Status};
 use crate::command::Command;
-use crate::controller::{self, ControllerName, ControllerRow, ControllerSink, ControllerTrace};
-use crate::metrics::MetricsAccumulator;
+use crate::controller::{self, ControllerName, SimController};
 use crate::performance::{
     step_metrics, PerformanceError, StepConfig, StepMetrics, WindowAccumulator, WindowConfig,
     WindowMetrics,
 };
-use crate::record::{CsvSink, Row, Sink};
-use crate::run::{run, run_controller, RunError};
+use crate::pipeline::{simulate, PipelineError, Record, Simulated};
+use crate::record::{Row, Sink};
 use crate::scenario::{Scenario, ScenarioError};
 
 /// Why a comparison could not be made or written.
@@ -38,14 +37,14 @@ pub enum CompareError {
     /// A controller's table is missing or invalid.
     #[error("{0}")]
     Scenario(#[from] ScenarioError),
-    /// A controller's run failed.
+    /// A controller's run failed, or its time series could not be written.
     #[error("{controller}: {source}")]
     Run {
         /// The controller.
         controller: &'static str,
         /// The run's error.
         #[source]
-        source: RunError,
+        source: PipelineError,
     },
     /// A metric rejected the recorded signals.
     #[error("{controller}: metrics: {source}")]
@@ -161,9 +160,10 @@ pub fn step_times(sc: &Scenario) -> Vec<f64> {
     }
 }
 
-/// The signals the metrics and the overlay need, at every row.
+/// The signals of the step and window metrics and of the overlay figure, at every row: a sink
+/// whose memory grows with the run (t, y, r, u, u_nc, closed, faulty per row).
 #[derive(Clone, Debug, Default)]
-struct Signals {
+pub struct Recording {
     t: Vec<f64>,
     y: Vec<f64>,
     r: Vec<f64>,
@@ -173,60 +173,22 @@ struct Signals {
     faulty: Vec<bool>,
 }
 
-impl Signals {
-    fn push(
-        &mut self,
-        t: f64,
-        y: f64,
-        r: f64,
-        (u, u_nc): (f64, f64),
-        (closed, faulty): (bool, bool),
-    ) {
-        self.t.push(t);
-        self.y.push(y);
-        self.r.push(r);
-        self.u.push(u);
-        self.u_nc.push(u_nc);
-        self.closed.push(closed);
-        self.faulty.push(faulty);
-    }
-}
-
-impl Sink for Signals {
+impl Sink for Recording {
     fn record(&mut self, row: &Row<'_>) {
-        self.push(
-            row.t,
-            row.x[0],
-            row.r,
-            (row.sig.u, row.sig.u_nc),
-            (row.closed, row.faulty),
-        );
-    }
-}
-
-impl ControllerSink for Signals {
-    fn record(&mut self, row: &ControllerRow<'_>) {
-        self.push(
-            row.t,
-            row.x[0],
-            row.r,
-            (row.core.u, row.core.u_nc),
-            (row.closed, row.faulty),
-        );
-    }
-}
-
-impl<A: ControllerSink, B: ControllerSink> ControllerSink for (A, B) {
-    fn record(&mut self, row: &ControllerRow<'_>) {
-        self.0.record(row);
-        self.1.record(row);
+        self.t.push(row.t);
+        self.y.push(row.x[0]);
+        self.r.push(row.r);
+        self.u.push(row.core.u);
+        self.u_nc.push(row.core.u_nc);
+        self.closed.push(row.closed);
+        self.faulty.push(row.faulty);
     }
 }
 
 /// The step and window metrics of one controller's signals.
 fn performance(
     sc: &Scenario,
-    s: &Signals,
+    s: &Recording,
 ) -> Result<(Vec<StepMetrics>, WindowMetrics), PerformanceError> {
     let idx: Vec<usize> = (0..s.t.len())
         .filter(|&i| s.closed[i] && !s.faulty[i])
@@ -248,110 +210,76 @@ fn write_err(path: &Path, e: impl std::fmt::Display) -> CompareError {
     }
 }
 
-/// Runs one controller, writes `dir/NAME/timeseries.csv`, and returns its results and signals.
+/// The results of one run of `ctrl` on `sc`: its step and window metrics from `sig`, its claims
+/// from the run's report, its time series named `timeseries` (relative to the output folder).
+///
+/// # Errors
+/// A metric rejects the recorded signals.
+pub fn result(
+    sc: &Scenario,
+    ctrl: &dyn SimController,
+    run: &Simulated,
+    sig: &Recording,
+    timeseries: String,
+) -> Result<ControllerResult, PerformanceError> {
+    let (steps, window) = performance(sc, sig)?;
+    let claims = run.report.claims.clone();
+    Ok(ControllerResult {
+        name: ctrl.name(),
+        parameters: ctrl.parameters(),
+        steps,
+        window,
+        claims_apply: ctrl.has_paper_signals(),
+        claims_holding: claims.iter().filter(|c| c.status == Status::Holds).count(),
+        claims,
+        faults: run.summary.faults,
+        rows: run.summary.rows,
+        timeseries,
+    })
+}
+
+/// Runs the controller `name` on `sc`, recording the signals of the metrics and, with `csv`, its
+/// time series.
+fn run_measured(
+    sc: &Scenario,
+    name: ControllerName,
+    csv: Option<&Path>,
+) -> Result<(Box<dyn SimController>, Simulated, Recording), CompareError> {
+    let ctrl = controller::build(sc, name)?;
+    let controller = ctrl.name();
+    let rec = Record {
+        csv,
+        trace_every: None,
+        signals: true,
+    };
+    let mut run = simulate(sc, ctrl.as_ref(), rec)
+        .map_err(|source| CompareError::Run { controller, source })?;
+    let sig = run.signals.take().unwrap_or_default();
+    Ok((ctrl, run, sig))
+}
+
+/// Runs one controller, writes `dir/NAME/timeseries.csv` (for the paper's controller the file
+/// `dzctl run` writes), and returns its results and signals.
 fn run_one(
     sc: &Scenario,
     name: ControllerName,
     dir: &Path,
-) -> Result<(ControllerResult, Signals), CompareError> {
+) -> Result<(ControllerResult, Recording), CompareError> {
     let sub = dir.join(name.as_str());
     std::fs::create_dir_all(&sub).map_err(|e| write_err(&sub, e))?;
-    run_to(
+    let (ctrl, run, sig) = run_measured(sc, name, Some(&sub.join("timeseries.csv")))?;
+    let res = result(
         sc,
-        name,
-        &sub.join("timeseries.csv"),
+        ctrl.as_ref(),
+        &run,
+        &sig,
         format!("{name}/timeseries.csv"),
     )
-}
-
-/// Runs one controller on `sc` and writes into `dir`: `timeseries.csv` (the common columns and
-/// its own signals; for the paper's controller the columns of `dzctl run`), `result.json` (its
-/// parameters, metrics and claims, as one entry of `comparison.json`) and its figure
-/// `overlay.png`/`overlay.svg` (y with r, u, r − y).
-///
-/// # Errors
-/// As [`compare`].
-pub fn run_and_write(
-    sc: &Scenario,
-    name: ControllerName,
-    dir: &Path,
-) -> Result<ControllerResult, CompareError> {
-    let (res, sig) = run_to(
-        sc,
-        name,
-        &dir.join("timeseries.csv"),
-        "timeseries.csv".into(),
-    )?;
-    let js = dir.join("result.json");
-    let text = serde_json::to_string_pretty(&res).map_err(|e| write_err(&js, e))?;
-    std::fs::write(&js, text).map_err(|e| write_err(&js, e))?;
-    let fig = overlay(sc, &[(res.name, sig)]);
-    for ext in ["png", "svg"] {
-        render_figure(&fig, &dir.join(format!("overlay.{ext}")), (1600, 1500))?;
-    }
-    Ok(res)
-}
-
-/// Runs one controller, writes its time series to `csv`, and returns its results (naming the
-/// series `timeseries`) and signals.
-fn run_to(
-    sc: &Scenario,
-    name: ControllerName,
-    csv: &Path,
-    timeseries: String,
-) -> Result<(ControllerResult, Signals), CompareError> {
-    let ctrl = controller::build(sc, name)?;
-    let cname = ctrl.name();
-    let csv = csv.to_path_buf();
-    let run_err = |source| CompareError::Run {
-        controller: cname,
-        source,
-    };
-    let (signals, summary, claims) = if name == ControllerName::Paper {
-        // The very run `dzctl run` makes, with its columns and its claims.
-        let plant = sc.plant.as_plant();
-        let mut sink = (
-            (
-                CsvSink::create(&csv, plant.extra_names()).map_err(|e| write_err(&csv, e))?,
-                Signals::default(),
-            ),
-            MetricsAccumulator::new(claims::metrics_config(sc)),
-        );
-        let summary = run(sc, &mut sink).map_err(run_err)?;
-        let ((csv_sink, signals), acc) = sink;
-        csv_sink.finish().map_err(|e| write_err(&csv, e))?;
-        let report = claims::evaluate(sc, &acc.finish());
-        (signals, summary, report.claims)
-    } else {
-        let mut sink = (
-            ControllerTrace::new(sc.plant.as_plant().dim(), ctrl.as_ref()),
-            Signals::default(),
-        );
-        let summary = run_controller(sc, ctrl.as_ref(), &mut sink).map_err(run_err)?;
-        let (trace, signals) = sink;
-        trace.write_csv(&csv).map_err(|e| write_err(&csv, e))?;
-        (signals, summary, claims::not_applicable(sc, cname))
-    };
-    let (steps, window) = performance(sc, &signals).map_err(|source| CompareError::Metrics {
-        controller: cname,
+    .map_err(|source| CompareError::Metrics {
+        controller: ctrl.name(),
         source,
     })?;
-    let claims_apply = ctrl.has_paper_signals();
-    Ok((
-        ControllerResult {
-            name: cname,
-            parameters: ctrl.parameters(),
-            steps,
-            window,
-            claims_apply,
-            claims_holding: claims.iter().filter(|c| c.status == Status::Holds).count(),
-            claims,
-            faults: summary.faults,
-            rows: summary.rows,
-            timeseries,
-        },
-        signals,
-    ))
+    Ok((res, sig))
 }
 
 /// One controller's metrics on `sc`, measured as [`compare`] measures them but without writing
@@ -373,26 +301,15 @@ pub struct Measured {
 /// # Errors
 /// A missing or invalid table, a failed run, or a rejected metric.
 pub fn measure(sc: &Scenario, name: ControllerName) -> Result<Measured, CompareError> {
-    let ctrl = controller::build(sc, name)?;
-    let cname = ctrl.name();
-    let run_err = |source| CompareError::Run {
-        controller: cname,
-        source,
-    };
-    let mut signals = Signals::default();
-    let summary = if name == ControllerName::Paper {
-        run(sc, &mut signals).map_err(run_err)?
-    } else {
-        run_controller(sc, ctrl.as_ref(), &mut signals).map_err(run_err)?
-    };
-    let (steps, window) = performance(sc, &signals).map_err(|source| CompareError::Metrics {
-        controller: cname,
+    let (ctrl, run, sig) = run_measured(sc, name, None)?;
+    let (steps, window) = performance(sc, &sig).map_err(|source| CompareError::Metrics {
+        controller: ctrl.name(),
         source,
     })?;
     Ok(Measured {
         steps,
         window,
-        faults: summary.faults,
+        faults: run.summary.faults,
         parameters: ctrl.parameters(),
     })
 }
@@ -435,8 +352,8 @@ pub fn compare(
     std::fs::write(&md, to_markdown(&cmp)).map_err(|e| write_err(&md, e))?;
     let csv = dir.join("comparison.csv");
     std::fs::write(&csv, to_csv(&cmp)).map_err(|e| write_err(&csv, e))?;
-    let fig = overlay(sc, &traces);
-    debug_assert_eq!(traces.len(), names.len());
+    let refs: Vec<(&str, &Recording)> = traces.iter().map(|(n, s)| (*n, s)).collect();
+    let fig = overlay(sc, &refs);
     for ext in ["png", "svg"] {
         render_figure(&fig, &dir.join(format!("overlay.{ext}")), (1600, 1500))?;
     }
@@ -638,7 +555,8 @@ pub fn to_csv(c: &Comparison) -> String {
 const MAX_PLOT_POINTS: usize = 20_000;
 
 /// The overlay figure: (a) y of every controller with r, (b) u with the limits, (c) r − y.
-fn overlay(sc: &Scenario, traces: &[(&'static str, Signals)]) -> Figure {
+/// The overlay figure of one or more runs of `sc`: (a) y with r, (b) u, (c) r − y in closed loop.
+pub(crate) fn overlay(sc: &Scenario, traces: &[(&str, &Recording)]) -> Figure {
     let units = sc.plant.as_plant().units();
     let vl = if sc.t_close() > 0.0 {
         vec![VLine {

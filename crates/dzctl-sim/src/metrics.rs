@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::record::{Row, Sink};
+use crate::record::{Columns, Row, Sink};
 
 /// Settings of the accumulator, from the scenario.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -126,6 +126,67 @@ pub struct MetricsAccumulator {
     first_closed: bool,
     /// The previous row was faulty: the interval up to this row is not counted.
     after_fault: bool,
+    /// Where the paper's signals are in a row's own signals; `None` for a controller without
+    /// them (its observer and adaptation figures are then NaN).
+    paper: Option<PaperIndex>,
+}
+
+/// Indices of the paper's signals in [`Row::own`] (`controller::paper::SIGNAL_NAMES`).
+#[derive(Clone, Copy, Debug)]
+struct PaperIndex {
+    x1_hat: usize,
+    x2_hat: usize,
+    theta: [usize; 2],
+    e1: usize,
+    e2: usize,
+    t1: usize,
+    t1f: usize,
+    f1a_clamped: usize,
+}
+
+impl PaperIndex {
+    fn find(c: &Columns) -> Option<Self> {
+        if !c.has_paper_signals() {
+            return None;
+        }
+        let i = |n: &str| c.own_index(n);
+        Some(Self {
+            x1_hat: i("x1_hat")?,
+            x2_hat: i("x2_hat")?,
+            theta: [i("theta1")?, i("theta2")?],
+            e1: i("e1")?,
+            e2: i("e2")?,
+            t1: i("T1")?,
+            t1f: i("T1f")?,
+            f1a_clamped: i("f1a_clamped")?,
+        })
+    }
+
+    fn read(&self, own: &[f64]) -> PaperSignals {
+        let at = |i: usize| own.get(i).copied().unwrap_or(f64::NAN);
+        PaperSignals {
+            x1_hat: at(self.x1_hat),
+            x2_hat: at(self.x2_hat),
+            theta_hat: self.theta.map(at),
+            e1: at(self.e1),
+            e2: at(self.e2),
+            t1: at(self.t1),
+            t1f: at(self.t1f),
+            f1a_clamped: at(self.f1a_clamped) != 0.0,
+        }
+    }
+}
+
+/// The paper's signals of one row.
+struct PaperSignals {
+    x1_hat: f64,
+    x2_hat: f64,
+    theta_hat: [f64; 2],
+    e1: f64,
+    e2: f64,
+    t1: f64,
+    t1f: f64,
+    f1a_clamped: bool,
 }
 
 fn widen(r: &mut [f64; 2], v: f64) {
@@ -168,6 +229,7 @@ impl MetricsAccumulator {
             dir: 0,
             first_closed: true,
             after_fault: false,
+            paper: None,
         }
     }
 
@@ -183,14 +245,32 @@ impl MetricsAccumulator {
             m.saturation_fraction = self.sat_time / self.closed_time;
             m.u_reversal_rate = m.u_reversals as f64 / self.closed_time;
         }
+        if self.paper.is_none() {
+            // not measured: the controller has no observer or adaptation of the paper's
+            let nan = f64::NAN;
+            m.max_abs_x1_bar = nan;
+            m.x1_bar_outside_fraction = nan;
+            m.x2_bar_settled = [nan; 2];
+            m.max_abs_x2_bar_settled = nan;
+            m.max_abs_e1_closed = nan;
+            m.max_abs_e1_settled = nan;
+            m.e1_outside_fraction = nan;
+            m.iae_e1 = nan;
+            m.theta_change = [nan; 2];
+            m.theta_final = [nan; 2];
+            m.theta_late_change = nan;
+        }
         m
     }
 }
 
 impl Sink for MetricsAccumulator {
+    fn begin(&mut self, columns: &Columns) {
+        self.paper = PaperIndex::find(columns);
+    }
+
     fn record(&mut self, row: &Row<'_>) {
         let c = self.cfg;
-        let s = row.sig;
         let m = &mut self.m;
         m.rows += 1;
         m.t_end = row.t;
@@ -210,45 +290,59 @@ impl Sink for MetricsAccumulator {
             return;
         }
         self.after_fault = false;
-        let finite = [
-            s.x1_hat, s.x2_hat, s.e1, s.e2, s.u, s.u_nc, s.t1, s.t1f, row.x[0], row.x[1],
-        ]
-        .iter()
-        .all(|v| v.is_finite());
+        let (u, u_nc) = (row.core.u, row.core.u_nc);
+        let s = self.paper.map(|ix| ix.read(row.own));
+        let finite = match &s {
+            Some(s) => [
+                s.x1_hat, s.x2_hat, s.e1, s.e2, u, u_nc, s.t1, s.t1f, row.x[0], row.x[1],
+            ]
+            .iter()
+            .all(|v| v.is_finite()),
+            None => [u, u_nc, row.x[0], row.x[1]].iter().all(|v| v.is_finite()),
+        };
         if !finite {
             m.nonfinite_rows += 1;
         }
-        if s.f1a_clamped {
-            m.f1a_clamped_rows += 1;
-        }
-        // observer
-        let x1_bar = s.x1_hat - row.x[0];
-        m.max_abs_x1_bar = m.max_abs_x1_bar.max(x1_bar.abs());
-        if x1_bar.abs() > c.eps {
-            self.x1_outside_time += dt;
+        // observer (the paper's signals)
+        if let Some(s) = &s {
+            if s.f1a_clamped {
+                m.f1a_clamped_rows += 1;
+            }
+            let x1_bar = s.x1_hat - row.x[0];
+            m.max_abs_x1_bar = m.max_abs_x1_bar.max(x1_bar.abs());
+            if x1_bar.abs() > c.eps {
+                self.x1_outside_time += dt;
+            }
         }
         widen(&mut m.delta2_over_a2, row.delta2 / c.a_2);
-        let theta0 = *self.theta0.get_or_insert(s.theta_hat);
-        for ((c, th), th0) in m.theta_change.iter_mut().zip(s.theta_hat).zip(theta0) {
-            *c = c.max((th - th0).abs());
+        if let Some(s) = &s {
+            let theta0 = *self.theta0.get_or_insert(s.theta_hat);
+            for ((c, th), th0) in m.theta_change.iter_mut().zip(s.theta_hat).zip(theta0) {
+                *c = c.max((th - th0).abs());
+            }
+            m.theta_final = s.theta_hat;
         }
-        m.theta_final = s.theta_hat;
         if row.t >= 0.75 * c.horizon {
             m.late_rows += 1;
-            let late = *self.theta_late.get_or_insert(s.theta_hat);
-            m.theta_late_change = (s.theta_hat[0] - late[0])
-                .abs()
-                .max((s.theta_hat[1] - late[1]).abs());
+            if let Some(s) = &s {
+                let late = *self.theta_late.get_or_insert(s.theta_hat);
+                m.theta_late_change = (s.theta_hat[0] - late[0])
+                    .abs()
+                    .max((s.theta_hat[1] - late[1]).abs());
+            }
         }
         widen(&mut m.neg_f1a_range, row.neg_f1a);
+        let y_d = row.core.y_d.unwrap_or(f64::NAN);
         let settled = row.closed && row.t >= m.t_settled;
         if settled {
             m.settled_rows += 1;
-            let x2_bar = s.x2_hat - row.x[1];
-            widen(&mut m.x2_bar_settled, x2_bar);
-            m.max_abs_x2_bar_settled = m.max_abs_x2_bar_settled.max(x2_bar.abs());
-            m.max_abs_e1_settled = m.max_abs_e1_settled.max(s.e1.abs());
-            m.max_abs_tracking_settled = m.max_abs_tracking_settled.max((row.x[0] - s.y_d).abs());
+            if let Some(s) = &s {
+                let x2_bar = s.x2_hat - row.x[1];
+                widen(&mut m.x2_bar_settled, x2_bar);
+                m.max_abs_x2_bar_settled = m.max_abs_x2_bar_settled.max(x2_bar.abs());
+                m.max_abs_e1_settled = m.max_abs_e1_settled.max(s.e1.abs());
+            }
+            m.max_abs_tracking_settled = m.max_abs_tracking_settled.max((row.x[0] - y_d).abs());
         }
         if !row.closed {
             return;
@@ -265,15 +359,17 @@ impl Sink for MetricsAccumulator {
         self.closed_time += dt;
         m.closed_rows += 1;
         widen(&mut m.r_closed_range, row.r);
-        m.max_abs_e1_closed = m.max_abs_e1_closed.max(s.e1.abs());
-        if s.e1.abs() > c.eps {
-            m.e1_last_outside = row.t;
-            self.e1_outside_time += dt;
+        if let Some(s) = &s {
+            m.max_abs_e1_closed = m.max_abs_e1_closed.max(s.e1.abs());
+            if s.e1.abs() > c.eps {
+                m.e1_last_outside = row.t;
+                self.e1_outside_time += dt;
+            }
+            m.iae_e1 += s.e1.abs() * dt;
         }
-        m.iae_e1 += s.e1.abs() * dt;
-        m.iae_tracking += (row.x[0] - s.y_d).abs() * dt;
+        m.iae_tracking += (row.x[0] - y_d).abs() * dt;
         let saturated =
-            s.u_nc < c.u_min - c.saturation_tolerance || s.u_nc > c.u_max + c.saturation_tolerance;
+            u_nc < c.u_min - c.saturation_tolerance || u_nc > c.u_max + c.saturation_tolerance;
         if saturated {
             self.sat_time += dt;
             if !self.was_saturated {
@@ -284,39 +380,39 @@ impl Sink for MetricsAccumulator {
         // chattering: reversals with hysteresis
         let amp = c.chatter_amplitude * (c.u_max - c.u_min);
         if let Some(pu) = self.prev_u {
-            m.u_total_variation += (s.u - pu).abs();
+            m.u_total_variation += (u - pu).abs();
             match self.dir {
                 0 => {
-                    if s.u - self.extreme > amp {
+                    if u - self.extreme > amp {
                         self.dir = 1;
-                        self.extreme = s.u;
-                    } else if self.extreme - s.u > amp {
+                        self.extreme = u;
+                    } else if self.extreme - u > amp {
                         self.dir = -1;
-                        self.extreme = s.u;
+                        self.extreme = u;
                     }
                 }
                 1 => {
-                    if s.u > self.extreme {
-                        self.extreme = s.u;
-                    } else if self.extreme - s.u > amp {
+                    if u > self.extreme {
+                        self.extreme = u;
+                    } else if self.extreme - u > amp {
                         m.u_reversals += 1;
                         self.dir = -1;
-                        self.extreme = s.u;
+                        self.extreme = u;
                     }
                 }
                 _ => {
-                    if s.u < self.extreme {
-                        self.extreme = s.u;
-                    } else if s.u - self.extreme > amp {
+                    if u < self.extreme {
+                        self.extreme = u;
+                    } else if u - self.extreme > amp {
                         m.u_reversals += 1;
                         self.dir = 1;
-                        self.extreme = s.u;
+                        self.extreme = u;
                     }
                 }
             }
         } else {
-            self.extreme = s.u;
+            self.extreme = u;
         }
-        self.prev_u = Some(s.u);
+        self.prev_u = Some(u);
     }
 }

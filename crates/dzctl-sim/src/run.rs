@@ -1,19 +1,18 @@
-//! Running a scenario: plant, observer and controller integrated as one ODE (continuous), or
-//! the plant integrated between samples of the sampled-data controller (zero-order hold).
+//! Running a scenario with a controller: the plant and the controller's states integrated as
+//! one ODE (continuous), or the plant integrated between samples of the controller's sampled-data
+//! face (zero-order hold). Every controller, the paper's and the baselines, runs through the same
+//! two loops ([`run_controller`]); [`run`] runs the scenario's own (`simulation.controller`).
 
-use dzctl_core::{
-    Controller, Drive, FilterPolicy, Inputs, LoopState, Mode, Options, ParamError, Params, Signals,
-    N_STATES,
-};
+use dzctl_core::{Drive, FilterPolicy, Inputs, Mode, ParamError};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 
 use crate::command::PreparedCommand;
-use crate::controller::{ControllerRow, ControllerSink, CoreSignals, SimController};
+use crate::controller::{self, CoreSignals, SimController};
 use crate::integrate::{integrate_segment, IntegrateError, OdeSystem, SegmentStats, SolverOptions};
 use crate::plant::{rk4_held, true_deltas, Plant, MAX_PLANT_STATES};
-use crate::record::{Row, Sink};
-use crate::scenario::{Scenario, StartPolicy};
+use crate::record::{Columns, Row, Sink};
+use crate::scenario::{Scenario, ScenarioError, StartPolicy};
 
 /// What a run reports besides its rows.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -48,6 +47,9 @@ pub enum RunError {
     /// The controller could not be built.
     #[error("controller: {0}")]
     Controller(#[from] ParamError),
+    /// The scenario's controller (`simulation.controller`) has no valid table.
+    #[error("{0}")]
+    Scenario(#[from] ScenarioError),
     /// A plant state or a recorded signal became non-finite: the run diverged.
     #[error("the run diverged at t = {t}: {what} = {value} is not finite")]
     NonFinite {
@@ -60,34 +62,33 @@ pub enum RunError {
     },
 }
 
-/// Runs a scenario: sampled-data when `simulation.sample_time` is set, continuous otherwise.
+/// Runs a scenario with its controller (`simulation.controller`, the paper's by default):
+/// sampled-data when `simulation.sample_time` is set, continuous otherwise.
 ///
 /// # Errors
-/// [`RunError`] when the integrator fails.
+/// [`RunError`] when the controller cannot be built, the integrator fails or the run diverges.
 pub fn run(sc: &Scenario, sink: &mut dyn Sink) -> Result<RunSummary, RunError> {
-    match sc.file.simulation.sample_time {
-        Some(ts) => run_sampled(sc, ts, sink),
-        None => run_continuous(sc, sink),
-    }
+    let ctrl = controller::build(sc, sc.file.simulation.controller)?;
+    run_controller(sc, ctrl.as_ref(), sink)
 }
 
-/// Plant + observer + controller as one ODE.
+/// Runs a scenario with the controller `ctrl` (the paper's, a baseline, or a library user's
+/// [`SimController`]): sampled-data when `simulation.sample_time` is set, continuous otherwise.
+/// The plant, command, open-loop phase, start policy, sensor noise and limits are the
+/// scenario's, whatever the controller; the sink first gets the run's [`Columns`]
+/// ([`Sink::begin`]), then the rows.
 ///
-/// Inside one segment `[a, b]` the time-dependent inputs (command, plant forcing) are evaluated at
-/// `min(t, b⁻)`, the largest float below `b`: a jump scheduled at `b` belongs to the next segment
-/// (its left limit is used up to `b`), so it cannot leak into this one when the solver evaluates
-/// the right-hand side at the segment's end.
-struct LoopOde<'a> {
-    plant: &'a dyn Plant,
-    p: &'a Params,
-    cmd: PreparedCommand<'a>,
-    drive: Drive,
-    n: usize,
-    /// `b⁻` of the segment (`b` in the last one).
-    t_end: f64,
-    /// The plant is evaluated at times clamped to `[t_lo, t_hi]` (all times unless it jumps).
-    t_lo: f64,
-    t_hi: f64,
+/// # Errors
+/// [`RunError`] when the integrator fails, the controller cannot be built or the run diverges.
+pub fn run_controller(
+    sc: &Scenario,
+    ctrl: &dyn SimController,
+    sink: &mut dyn Sink,
+) -> Result<RunSummary, RunError> {
+    match sc.file.simulation.sample_time {
+        Some(ts) => run_sampled(sc, ctrl, ts, sink),
+        None => run_continuous(sc, ctrl, sink),
+    }
 }
 
 /// The largest float below `b` (`b` itself for 0 and non-finite `b`).
@@ -99,13 +100,30 @@ fn just_below(b: f64) -> f64 {
     }
 }
 
-impl LoopOde<'_> {
-    /// The derivative, the signals and the command r at (t, y).
-    fn signals(&self, t: f64, y: &[f64]) -> (LoopState, Signals, f64) {
-        let (t, tp) = self.times(t);
-        self.signals_with(t, tp, y)
-    }
+/// Plant + controller as one ODE.
+///
+/// Inside one segment `[a, b]` the time-dependent inputs (command, plant forcing) are evaluated at
+/// `min(t, b⁻)`, the largest float below `b`: a jump scheduled at `b` belongs to the next segment
+/// (its left limit is used up to `b`), so it cannot leak into this one when the solver evaluates
+/// the right-hand side at the segment's end.
+struct LoopOde<'a> {
+    plant: &'a dyn Plant,
+    ctrl: &'a dyn SimController,
+    cmd: PreparedCommand<'a>,
+    drive: Drive,
+    n: usize,
+    nc: usize,
+    /// `b⁻` of the segment (`b` in the last one).
+    t_end: f64,
+    /// The plant is evaluated at times clamped to `[t_lo, t_hi]` (all times unless it jumps).
+    t_lo: f64,
+    t_hi: f64,
+}
 
+/// Most own signals of a controller (the paper's has 12, the DSC ablation 16).
+const MAX_OWN: usize = 32;
+
+impl LoopOde<'_> {
     /// The time of the inputs (`min(t, b⁻)`) and the time of the plant (that, clamped to the
     /// plant's window).
     fn times(&self, t: f64) -> (f64, f64) {
@@ -113,40 +131,41 @@ impl LoopOde<'_> {
         (t, t.clamp(self.t_lo, self.t_hi))
     }
 
-    /// As [`LoopOde::signals`], with the plant's known terms taken at `tp`.
-    fn signals_with(&self, t: f64, tp: f64, y: &[f64]) -> (LoopState, Signals, f64) {
-        let x1 = y[0];
-        #[expect(
-            clippy::expect_used,
-            reason = "the slice has N_STATES entries by construction"
-        )]
-        let ctrl: &[f64; N_STATES] = y[self.n..self.n + N_STATES]
-            .try_into()
-            .expect("state vector has plant + N_STATES entries");
-        let ls = LoopState::from_array(ctrl);
+    /// The common signals and r at (t, y), the inputs at `t` and the plant's known terms at
+    /// `tp`; the own signals go to `own`, the controller's derivative to `dc`.
+    fn eval(
+        &self,
+        t: f64,
+        tp: f64,
+        y: &[f64],
+        dc: &mut [f64],
+        own: &mut [f64],
+    ) -> (CoreSignals, f64) {
         let r = self.cmd.eval(t);
         let inputs = Inputs {
-            x1,
+            x1: y[0],
             r,
             known: self.plant.known(tp, &y[..self.n]),
         };
-        let (d, sig) = ls.evaluate(self.p, &inputs, self.drive);
-        (d, sig, r)
+        let core = self
+            .ctrl
+            .evaluate(&y[self.n..self.n + self.nc], &inputs, self.drive, dc, own);
+        (core, r)
     }
 }
 
 impl OdeSystem for LoopOde<'_> {
     fn dim(&self) -> usize {
-        self.n + N_STATES
+        self.n + self.nc
     }
 
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
         // inside the segment for a plant that jumps at its ends (identity otherwise)
         let (t, tp) = self.times(t);
-        let (d, sig, _) = self.signals_with(t, tp, y);
-        self.plant
-            .derivative(tp, &y[..self.n], sig.u, &mut dy[..self.n]);
-        dy[self.n..].copy_from_slice(&d.to_array());
+        let mut own = [0.0; MAX_OWN];
+        let (plant_dy, ctrl_dy) = dy.split_at_mut(self.n);
+        let (core, _) = self.eval(t, tp, y, ctrl_dy, &mut own);
+        self.plant.derivative(tp, &y[..self.n], core.u, plant_dy);
     }
 }
 
@@ -214,98 +233,120 @@ fn plant_nonfinite(x: &[f64]) -> Option<(&'static str, f64)> {
         .map(|(i, &v)| (PLANT.get(i).copied().unwrap_or("plant state"), v))
 }
 
-/// The first non-finite value of a row, with its column.
-fn first_nonfinite(x: &[f64], sig: &Signals) -> Option<(&'static str, f64)> {
-    if let Some(bad) = plant_nonfinite(x) {
-        return Some(bad);
-    }
-    [
-        ("x1_hat", sig.x1_hat),
-        ("x2_hat", sig.x2_hat),
-        ("theta1", sig.theta_hat[0]),
-        ("theta2", sig.theta_hat[1]),
-        ("y_d", sig.y_d),
-        ("e1", sig.e1),
-        ("e2", sig.e2),
-        ("u_nc", sig.u_nc),
-        ("u", sig.u),
-        ("T1", sig.t1),
-        ("T1f", sig.t1f),
-        ("x2df", sig.x2df),
-    ]
-    .into_iter()
-    .find(|(_, v)| !v.is_finite())
+/// What a row has besides the controller's signals, computed by the run: the plant's true δ1, δ2,
+/// −f_1a and extras, and the check that the row is finite.
+struct Emitter<'a> {
+    plant: &'a dyn Plant,
+    a_2: f64,
+    b_m: f64,
+    own_names: &'a [&'static str],
+    /// One entry per [`Plant::extra_names`], allocated once per run.
+    extras: Vec<f64>,
 }
 
-/// Sends one row: the plant's true δ1, δ2 and extras are computed here, the extras into
-/// `extras` (one entry per [`Plant::extra_names`], allocated once per run). `faults` counts the
-/// faulty controller samples since the previous row, `faulty` tells whether this row's sample is
-/// one of them.
-///
-/// # Errors
-/// [`RunError::NonFinite`] when a plant state or a signal of the row is not finite (the row is
-/// still sent, so that a recording shows where the run diverged). At a faulty sample only the
-/// plant state and the applied input are checked: the guarded output flags its other signals.
-#[allow(clippy::too_many_arguments)]
-fn emit(
-    sink: &mut dyn Sink,
-    sc: &Scenario,
+/// One row's controller side, as the loops produce it.
+struct RowIn<'a> {
     t: f64,
-    x: &[f64],
-    sig: &Signals,
+    x: &'a [f64],
     r: f64,
+    core: CoreSignals,
+    own: &'a [f64],
     closed: bool,
     faults: usize,
     faulty: bool,
-    extras: &mut [f64],
-) -> Result<(), RunError> {
-    let plant = sc.plant.as_plant();
-    let p = &sc.params;
-    let (delta1, delta2) = true_deltas(plant, t, x, sig.u, p.a_2, p.b_m);
-    plant.extra_values(t, x, extras);
-    sink.record(&Row {
-        t,
-        x,
-        sig,
-        r,
-        delta1,
-        delta2,
-        neg_f1a: -plant.known(t, x).f_1a,
-        extras,
-        closed,
-        faults,
-        faulty,
-    });
-    let bad = if faulty {
-        let u_only = [("u", sig.u)].into_iter().find(|(_, v)| !v.is_finite());
-        plant_nonfinite(x).or(u_only)
-    } else {
-        first_nonfinite(x, sig)
-    };
-    match bad {
-        Some((what, value)) => Err(RunError::NonFinite { t, what, value }),
-        None => Ok(()),
+}
+
+impl Emitter<'_> {
+    /// Sends one row.
+    ///
+    /// # Errors
+    /// [`RunError::NonFinite`] when a plant state, an own signal, `y_d`, `u_nc` or `u` of the row
+    /// is not finite (the row is still sent, so that a recording shows where the run diverged).
+    /// At a faulty sample only the plant state and the applied input are checked: the guarded
+    /// output flags its other signals.
+    fn emit(&mut self, sink: &mut dyn Sink, row: &RowIn<'_>) -> Result<(), RunError> {
+        let (t, x, u) = (row.t, row.x, row.core.u);
+        let (delta1, delta2) = true_deltas(self.plant, t, x, u, self.a_2, self.b_m);
+        self.plant.extra_values(t, x, &mut self.extras);
+        sink.record(&Row {
+            t,
+            x,
+            r: row.r,
+            core: row.core,
+            own: row.own,
+            delta1,
+            delta2,
+            neg_f1a: -self.plant.known(t, x).f_1a,
+            extras: &self.extras,
+            closed: row.closed,
+            faults: row.faults,
+            faulty: row.faulty,
+        });
+        let bad = plant_nonfinite(x).or_else(|| {
+            let u = [("u", u)].into_iter();
+            if row.faulty {
+                return u.into_iter().find(|(_, v)| !v.is_finite());
+            }
+            let own = self.own_names.iter().copied().zip(row.own.iter().copied());
+            let core = [
+                ("y_d", row.core.y_d.unwrap_or(0.0)),
+                ("u_nc", row.core.u_nc),
+            ];
+            own.chain(core).chain(u).find(|(_, v)| !v.is_finite())
+        });
+        match bad {
+            Some((what, value)) => Err(RunError::NonFinite { t, what, value }),
+            None => Ok(()),
+        }
     }
+}
+
+/// The run's columns, sent to the sink, and the emitter of its rows.
+fn begin<'a>(
+    sc: &'a Scenario,
+    ctrl: &'a dyn SimController,
+    sink: &mut dyn Sink,
+) -> Result<(Emitter<'a>, usize), RunError> {
+    let plant = sc.plant.as_plant();
+    let k_own = ctrl.signal_names().len();
+    if k_own > MAX_OWN {
+        return Err(RunError::Controller(ParamError {
+            field: "signal_names",
+            value: k_own as f64,
+            kind: dzctl_core::ParamErrorKind::NotPositive,
+        }));
+    }
+    sink.begin(&Columns::new(plant, ctrl));
+    let em = Emitter {
+        plant,
+        a_2: sc.params.a_2,
+        b_m: sc.params.b_m,
+        own_names: ctrl.signal_names(),
+        extras: vec![0.0; plant.extra_names().len()],
+    };
+    Ok((em, k_own))
 }
 
 /// The open-loop drive and what the filters do meanwhile.
 fn open_loop_drive(sc: &Scenario) -> Drive {
     Drive::Manual {
         u: sc.file.open_loop.u,
-        filters: match sc.file.controller.start {
-            StartPolicy::Bumpless => FilterPolicy::Hold,
-            StartPolicy::FromT0 => FilterPolicy::Run,
-        },
+        filters: controller::manual_filters(sc),
     }
 }
 
-/// Continuous-time run: one ODE, integrated segment by segment, stopping at the loop closure,
-/// at every step of the command and at every kink of the plant's forcing.
+/// Continuous-time run: plant and controller as one ODE, integrated segment by segment,
+/// stopping at the loop closure, at every step of the command and at every kink of the plant's
+/// forcing.
 ///
 /// # Errors
-/// [`RunError::Integrate`] when a segment fails.
-pub fn run_continuous(sc: &Scenario, sink: &mut dyn Sink) -> Result<RunSummary, RunError> {
-    run_continuous_chunked(sc, sink, OUTPUT_CHUNK)
+/// [`RunError::Integrate`] when a segment fails, [`RunError::NonFinite`] when the run diverges.
+pub fn run_continuous(
+    sc: &Scenario,
+    ctrl: &dyn SimController,
+    sink: &mut dyn Sink,
+) -> Result<RunSummary, RunError> {
+    run_continuous_chunked(sc, ctrl, sink, OUTPUT_CHUNK)
 }
 
 /// [`run_continuous`] with at most `chunk` output rows per integrator call.
@@ -317,427 +358,11 @@ pub fn run_continuous(sc: &Scenario, sink: &mut dyn Sink) -> Result<RunSummary, 
 /// (right-continuous signals, as `r(t)` itself is).
 fn run_continuous_chunked(
     sc: &Scenario,
+    ctrl: &dyn SimController,
     sink: &mut dyn Sink,
     chunk: usize,
 ) -> Result<RunSummary, RunError> {
-    let plant = sc.plant.as_plant();
-    let p = &sc.params;
-    let n = plant.dim();
-    let t_close = sc.t_close();
-    let mut y = vec![0.0; n + N_STATES];
-    y[..n].copy_from_slice(&plant.initial_state()[..n]);
-    y[n..].copy_from_slice(&LoopState::from_initial(&sc.init).to_array());
-    let sim = &sc.file.simulation;
-    let cmd = sc.file.command.prepare();
-    let opts = SolverOptions::new(sim.method.into(), sc.tol);
-    let bounds = segment_bounds(sc);
-    let grid = OutputGrid::new(sim.horizon, sim.output_dt);
-    let snap = 1e-9 * sim.output_dt;
-    let wants_rows = sink.wants_rows();
-    let mut times = Vec::with_capacity(grid.len().min(chunk));
-    let mut extras = vec![0.0; plant.extra_names().len()];
-    let mut summary = RunSummary {
-        t_close,
-        ..RunSummary::default()
-    };
-    let mut gi = 0usize;
-    let last = bounds.len().saturating_sub(2);
-    for (si, w) in bounds.windows(2).enumerate() {
-        let (a, b) = (w[0], w[1]);
-        let closed = a >= t_close;
-        let drive = if closed {
-            Drive::Auto
-        } else {
-            open_loop_drive(sc)
-        };
-        let at_closure = closed && (a - t_close).abs() <= 1e-12 * sim.horizon.max(1.0);
-        if at_closure && sc.file.controller.start == StartPolicy::Bumpless {
-            #[expect(
-                clippy::expect_used,
-                reason = "y has n + N_STATES entries by construction"
-            )]
-            let ctrl: &[f64; N_STATES] = y[n..]
-                .try_into()
-                .expect("state has N_STATES controller entries");
-            let mut ls = LoopState::from_array(ctrl);
-            ls.start_bumpless_at(
-                p,
-                y[0],
-                &plant.known(a, &y[..n]),
-                sc.file.controller.bumpless_rest.core(),
-            );
-            y[n..].copy_from_slice(&ls.to_array());
-        }
-        let (t_lo, t_hi) = plant_window(plant, a, b);
-        let ode = LoopOde {
-            plant,
-            p,
-            cmd,
-            drive,
-            n,
-            t_end: if si == last { b } else { just_below(b) },
-            t_lo,
-            t_hi,
-        };
-        // Rows of this segment: grid times in [a, b), and b itself in the last segment; a grid
-        // time within `snap` of a segment bound is that bound.
-        let in_segment = |t: f64| {
-            if si == last {
-                t <= b + snap
-            } else {
-                t < b - snap
-            }
-        };
-        let mut rows = 0usize;
-        let mut stats = SegmentStats::default();
-        // rows at the segment's start
-        while wants_rows && gi < grid.len() && grid.at(gi) <= a + snap && in_segment(grid.at(gi)) {
-            let (_, sig, r) = ode.signals(a, &y);
-            emit(sink, sc, a, &y[..n], &sig, r, closed, 0, false, &mut extras)?;
-            rows += 1;
-            gi += 1;
-        }
-        let mut t0 = a;
-        loop {
-            // the next chunk of output times in (t0, b)
-            times.clear();
-            while wants_rows && gi < grid.len() && in_segment(grid.at(gi)) && times.len() < chunk {
-                times.push(grid.at(gi).min(b));
-                gi += 1;
-            }
-            let more = wants_rows && gi < grid.len() && in_segment(grid.at(gi));
-            let t1 = if more { times[times.len() - 1] } else { b };
-            if t1 > t0 {
-                let mut bad = None;
-                let s = integrate_segment(&ode, &opts, t0, t1, &mut y, &times, |t, yy| {
-                    let (_, sig, r) = ode.signals(t, yy);
-                    if let Err(e) = emit(
-                        sink,
-                        sc,
-                        t,
-                        &yy[..n],
-                        &sig,
-                        r,
-                        closed,
-                        0,
-                        false,
-                        &mut extras,
-                    ) {
-                        bad.get_or_insert(e);
-                    }
-                    rows += 1;
-                })
-                .map_err(|source| RunError::Integrate { t0, source })?;
-                if let Some(e) = bad {
-                    return Err(e);
-                }
-                add_stats(&mut stats, &s);
-            }
-            t0 = t1;
-            if !more {
-                break;
-            }
-        }
-        if let Some(i) = y.iter().position(|v| !v.is_finite()) {
-            return Err(RunError::NonFinite {
-                t: b,
-                what: if i < n {
-                    "plant state"
-                } else {
-                    "controller state"
-                },
-                value: y[i],
-            });
-        }
-        summary.rows += rows;
-        summary.segments += 1;
-        add_stats(&mut summary.stats, &stats);
-    }
-    Ok(summary)
-}
-
-/// Where the plant is evaluated in the segment `[a, b]`: everywhere for a plant without
-/// jumps; `1e-12` relative inside the ends for one with jumps ([`Plant::has_jumps`]), so that
-/// the last stage of a step ending at a switch sees the value before it.
-fn plant_window(plant: &dyn Plant, a: f64, b: f64) -> (f64, f64) {
-    if !plant.has_jumps() {
-        return (f64::NEG_INFINITY, f64::INFINITY);
-    }
-    let (lo, hi) = (a + 1e-12 * a.abs().max(1.0), b - 1e-12 * b.abs().max(1.0));
-    if lo < hi {
-        (lo, hi)
-    } else {
-        let m = 0.5 * (a + b);
-        (m, m)
-    }
-}
-
-fn add_stats(acc: &mut SegmentStats, s: &SegmentStats) {
-    acc.steps += s.steps;
-    acc.error_test_failures += s.error_test_failures;
-    acc.nonlinear_failures += s.nonlinear_failures;
-    acc.rhs_evals += s.rhs_evals;
-    acc.jacobian_evals += s.jacobian_evals;
-    acc.linear_solver_setups += s.linear_solver_setups;
-}
-
-/// Sampled-data run: the controller's [`Controller::step`] at every `k·ts`, its output held
-/// (zero-order hold) while the plant is integrated by classical RK4 with steps of at most
-/// `simulation.plant_max_step`. Rows are recorded at the samples (every `output_dt/ts`-th one
-/// when `output_dt > ts`). Measurement noise (`sensor.noise_std`) is added to x1 at each sample.
-///
-/// A sample time within `1e-9·ts` of a breakpoint (a command step, the loop closure) is taken to
-/// be that breakpoint, and the sample there sees the value after the jump, as in continuous runs.
-/// With `start = "bumpless"` the controller starts bumplessly at the closure, also when the loop
-/// is closed from t0.
-///
-/// # Errors
-/// [`RunError::Controller`] when the controller cannot be built; [`RunError::NonFinite`] when
-/// the plant's state or a signal becomes non-finite.
-pub fn run_sampled(sc: &Scenario, ts: f64, sink: &mut dyn Sink) -> Result<RunSummary, RunError> {
-    let plant = sc.plant.as_plant();
-    let p = &sc.params;
-    let n = plant.dim();
-    let sim = &sc.file.simulation;
-    let cmd = sc.file.command.prepare();
-    let t_close = sc.t_close();
-    let bumpless = sc.file.controller.start == StartPolicy::Bumpless;
-    let opts = Options {
-        manual_filters: if bumpless {
-            FilterPolicy::Hold
-        } else {
-            FilterPolicy::Run
-        },
-        bumpless_rest: sc.file.controller.bumpless_rest.core(),
-        ..Options::default()
-    };
-    // A bumpless start from t0 is the manual→automatic switch at the first sample.
-    let mode = if t_close > 0.0 || bumpless {
-        Mode::Manual {
-            u: if t_close > 0.0 {
-                sc.file.open_loop.u
-            } else {
-                p.u_min
-            },
-        }
-    } else {
-        Mode::Auto
-    };
-    let mut ctrl = Controller::new(*p, sc.init, mode, opts)?;
-    let mut x = plant.initial_state();
-    let noise = sc.file.sensor.noise_std;
-    let normal =
-        Normal::new(0.0, noise.max(f64::MIN_POSITIVE)).map_err(|_| RunError::NonFinite {
-            t: 0.0,
-            what: "sensor.noise_std",
-            value: noise,
-        })?;
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(sc.file.sensor.seed);
-    let samples = (sim.horizon / ts + 1e-9).floor() as usize;
-    let every = ((sim.output_dt / ts).round() as usize).max(1);
-    let substeps = ((ts / sim.plant_max_step).ceil() as usize).max(1);
-    let h = ts / substeps as f64;
-    let snap = 1e-9 * ts;
-    let mut marks = segment_bounds(sc);
-    marks.retain(|&b| b > 0.0);
-    let mut mark = 0usize;
-    let mut summary = RunSummary {
-        t_close,
-        sample_time: Some(ts),
-        ..RunSummary::default()
-    };
-    let mut faults_since_row = 0usize;
-    let mut extras = vec![0.0; plant.extra_names().len()];
-    for k in 0..=samples {
-        let grid_t = k as f64 * ts;
-        while mark < marks.len() && marks[mark] < grid_t - snap {
-            mark += 1;
-        }
-        let t = match marks.get(mark) {
-            Some(&b) if (b - grid_t).abs() <= snap => b,
-            _ => grid_t,
-        };
-        if t >= t_close && matches!(ctrl.mode(), Mode::Manual { .. }) {
-            ctrl.set_mode(Mode::Auto)?;
-        }
-        let meas = if noise > 0.0 {
-            x[0] + normal.sample(&mut rng)
-        } else {
-            x[0]
-        };
-        let r = cmd.eval(t);
-        // the known terms see the measurement in place of x1 (and the true measured states)
-        let mut xm = [0.0; MAX_PLANT_STATES];
-        xm[..n].copy_from_slice(&x[..n]);
-        xm[0] = meas;
-        let known = plant.known(t, &xm[..n]);
-        let out = ctrl.step(meas, r, known, if k == 0 { 0.0 } else { ts });
-        if out.fault.is_some() {
-            summary.faults += 1;
-            faults_since_row += 1;
-        }
-        let u = out.u();
-        if k % every == 0 || k == samples {
-            let mut sig = out.signals;
-            sig.x1 = x[0];
-            let closed = !matches!(out.mode, Mode::Manual { .. });
-            emit(
-                sink,
-                sc,
-                t,
-                &x[..n],
-                &sig,
-                r,
-                closed,
-                faults_since_row,
-                out.fault.is_some(),
-                &mut extras,
-            )?;
-            faults_since_row = 0;
-            summary.rows += 1;
-        }
-        summary.segments += 1;
-        if k < samples {
-            for j in 0..substeps {
-                rk4_held(plant, grid_t + j as f64 * h, &mut x[..n], u, h);
-            }
-            if let Some((what, value)) = plant_nonfinite(&x[..n]) {
-                return Err(RunError::NonFinite {
-                    t: (k + 1) as f64 * ts,
-                    what,
-                    value,
-                });
-            }
-        }
-    }
-    Ok(summary)
-}
-
-/// Runs a scenario with the controller `ctrl` (the paper's or a baseline, [`crate::controller`]):
-/// sampled-data when `simulation.sample_time` is set, continuous otherwise. The plant, command,
-/// open-loop phase, start policy, sensor noise and limits are the scenario's, whatever the
-/// controller; the rows go to a [`ControllerSink`] with the columns of
-/// [`crate::controller::ControllerTrace`].
-///
-/// For the paper's controller this is the same computation as [`run`] (the same right-hand side
-/// in the same floating-point order, the same segments and samples), recorded in the common
-/// columns; `tests/compare.rs` checks that the two agree bit for bit.
-///
-/// # Errors
-/// [`RunError`] when the integrator fails, the controller cannot be built or the run diverges.
-pub fn run_controller(
-    sc: &Scenario,
-    ctrl: &dyn SimController,
-    sink: &mut dyn ControllerSink,
-) -> Result<RunSummary, RunError> {
-    match sc.file.simulation.sample_time {
-        Some(ts) => run_controller_sampled(sc, ctrl, ts, sink),
-        None => run_controller_continuous(sc, ctrl, sink),
-    }
-}
-
-/// Plant + any controller as one ODE (see [`LoopOde`] for the time of the inputs).
-struct ControllerOde<'a> {
-    plant: &'a dyn Plant,
-    ctrl: &'a dyn SimController,
-    cmd: PreparedCommand<'a>,
-    drive: Drive,
-    n: usize,
-    nc: usize,
-    t_end: f64,
-    t_lo: f64,
-    t_hi: f64,
-}
-
-/// Most own signals of a controller (the paper's has 11, the DSC ablation 16).
-const MAX_OWN: usize = 32;
-
-impl ControllerOde<'_> {
-    fn times(&self, t: f64) -> (f64, f64) {
-        let t = t.min(self.t_end);
-        (t, t.clamp(self.t_lo, self.t_hi))
-    }
-
-    /// The core signals and r at (t, y); the own signals go to `own`, the controller's
-    /// derivative to `dc`.
-    fn eval(
-        &self,
-        t: f64,
-        tp: f64,
-        y: &[f64],
-        dc: &mut [f64],
-        own: &mut [f64],
-    ) -> (CoreSignals, f64) {
-        let r = self.cmd.eval(t);
-        let inputs = Inputs {
-            x1: y[0],
-            r,
-            known: self.plant.known(tp, &y[..self.n]),
-        };
-        let core = self
-            .ctrl
-            .evaluate(&y[self.n..self.n + self.nc], &inputs, self.drive, dc, own);
-        (core, r)
-    }
-}
-
-impl OdeSystem for ControllerOde<'_> {
-    fn dim(&self) -> usize {
-        self.n + self.nc
-    }
-
-    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
-        let (t, tp) = self.times(t);
-        let mut own = [0.0; MAX_OWN];
-        let (plant_dy, ctrl_dy) = dy.split_at_mut(self.n);
-        let (core, _) = self.eval(t, tp, y, ctrl_dy, &mut own);
-        self.plant.derivative(tp, &y[..self.n], core.u, plant_dy);
-    }
-}
-
-/// Sends one row of a run through [`SimController`].
-///
-/// # Errors
-/// [`RunError::NonFinite`] for a non-finite plant state, `u` or (at a valid sample) `u_nc`.
-fn emit_controller(sink: &mut dyn ControllerSink, row: &ControllerRow<'_>) -> Result<(), RunError> {
-    sink.record(row);
-    let bad = plant_nonfinite(row.x).or(if !row.core.u.is_finite() {
-        Some(("u", row.core.u))
-    } else if !row.faulty && !row.core.u_nc.is_finite() {
-        Some(("u_nc", row.core.u_nc))
-    } else {
-        None
-    });
-    match bad {
-        Some((what, value)) => Err(RunError::NonFinite {
-            t: row.t,
-            what,
-            value,
-        }),
-        None => Ok(()),
-    }
-}
-
-fn check_own(ctrl: &dyn SimController) -> Result<usize, RunError> {
-    let k = ctrl.signal_names().len();
-    if k > MAX_OWN {
-        return Err(RunError::Controller(ParamError {
-            field: "signal_names",
-            value: k as f64,
-            kind: dzctl_core::ParamErrorKind::NotPositive,
-        }));
-    }
-    Ok(k)
-}
-
-/// [`run_continuous`] for any controller: the same segments (command steps, the closure, the
-/// plant's kinks), the same output grid and the same bumpless start at the closure.
-fn run_controller_continuous(
-    sc: &Scenario,
-    ctrl: &dyn SimController,
-    sink: &mut dyn ControllerSink,
-) -> Result<RunSummary, RunError> {
-    let k_own = check_own(ctrl)?;
+    let (mut em, k_own) = begin(sc, ctrl, sink)?;
     let plant = sc.plant.as_plant();
     let n = plant.dim();
     let nc = ctrl.n_states();
@@ -751,7 +376,8 @@ fn run_controller_continuous(
     let bounds = segment_bounds(sc);
     let grid = OutputGrid::new(sim.horizon, sim.output_dt);
     let snap = 1e-9 * sim.output_dt;
-    let mut times = Vec::with_capacity(grid.len().min(OUTPUT_CHUNK));
+    let wants_rows = sink.wants_rows();
+    let mut times = Vec::with_capacity(grid.len().min(chunk));
     let mut summary = RunSummary {
         t_close,
         ..RunSummary::default()
@@ -776,10 +402,10 @@ fn run_controller_continuous(
                 known: plant.known(a, &y[..n]),
             };
             let (_, xc) = y.split_at_mut(n);
-            ctrl.start_bumpless(xc, &inputs, crate::controller::start_input(sc));
+            ctrl.start_bumpless(xc, &inputs, controller::start_input(sc));
         }
         let (t_lo, t_hi) = plant_window(plant, a, b);
-        let ode = ControllerOde {
+        let ode = LoopOde {
             plant,
             ctrl,
             cmd,
@@ -790,6 +416,8 @@ fn run_controller_continuous(
             t_lo,
             t_hi,
         };
+        // Rows of this segment: grid times in [a, b), and b itself in the last segment; a grid
+        // time within `snap` of a segment bound is that bound.
         let in_segment = |t: f64| {
             if si == last {
                 t <= b + snap
@@ -798,47 +426,54 @@ fn run_controller_continuous(
             }
         };
         let mut stats = SegmentStats::default();
-        while gi < grid.len() && grid.at(gi) <= a + snap && in_segment(grid.at(gi)) {
+        // rows at the segment's start
+        while wants_rows && gi < grid.len() && grid.at(gi) <= a + snap && in_segment(grid.at(gi)) {
             let (t, tp) = ode.times(a);
             let (core, r) = ode.eval(t, tp, &y, &mut dc, &mut own);
-            let row = ControllerRow {
+            let row = RowIn {
                 t: a,
                 x: &y[..n],
                 r,
                 core,
                 own: &own[..k_own],
                 closed,
+                faults: 0,
                 faulty: false,
             };
-            emit_controller(sink, &row)?;
+            em.emit(sink, &row)?;
             summary.rows += 1;
             gi += 1;
         }
         let mut t0 = a;
         loop {
+            // the next chunk of output times in (t0, b)
             times.clear();
-            while gi < grid.len() && in_segment(grid.at(gi)) && times.len() < OUTPUT_CHUNK {
+            while wants_rows && gi < grid.len() && in_segment(grid.at(gi)) && times.len() < chunk {
                 times.push(grid.at(gi).min(b));
                 gi += 1;
             }
-            let more = gi < grid.len() && in_segment(grid.at(gi));
-            let t1 = if more { times[times.len() - 1] } else { b };
+            let more = wants_rows && gi < grid.len() && in_segment(grid.at(gi));
+            let t1 = match times.last() {
+                Some(&t) if more => t,
+                _ => b,
+            };
             if t1 > t0 {
                 let mut bad = None;
                 let mut rows = 0usize;
                 let s = integrate_segment(&ode, &opts, t0, t1, &mut y, &times, |t, yy| {
                     let (te, tp) = ode.times(t);
                     let (core, r) = ode.eval(te, tp, yy, &mut dc, &mut own);
-                    let row = ControllerRow {
+                    let row = RowIn {
                         t,
                         x: &yy[..n],
                         r,
                         core,
                         own: &own[..k_own],
                         closed,
+                        faults: 0,
                         faulty: false,
                     };
-                    if let Err(e) = emit_controller(sink, &row) {
+                    if let Err(e) = em.emit(sink, &row) {
                         bad.get_or_insert(e);
                     }
                     rows += 1;
@@ -872,32 +507,70 @@ fn run_controller_continuous(
     Ok(summary)
 }
 
-/// [`run_sampled`] for any controller: the same samples, noise, zero-order hold and plant
-/// integration; the controller's sampled face is [`SimController::sampled`].
-fn run_controller_sampled(
+/// Where the plant is evaluated in the segment `[a, b]`: everywhere for a plant without
+/// jumps; `1e-12` relative inside the ends for one with jumps ([`Plant::has_jumps`]), so that
+/// the last stage of a step ending at a switch sees the value before it.
+fn plant_window(plant: &dyn Plant, a: f64, b: f64) -> (f64, f64) {
+    if !plant.has_jumps() {
+        return (f64::NEG_INFINITY, f64::INFINITY);
+    }
+    let (lo, hi) = (a + 1e-12 * a.abs().max(1.0), b - 1e-12 * b.abs().max(1.0));
+    if lo < hi {
+        (lo, hi)
+    } else {
+        let m = 0.5 * (a + b);
+        (m, m)
+    }
+}
+
+fn add_stats(acc: &mut SegmentStats, s: &SegmentStats) {
+    acc.steps += s.steps;
+    acc.error_test_failures += s.error_test_failures;
+    acc.nonlinear_failures += s.nonlinear_failures;
+    acc.rhs_evals += s.rhs_evals;
+    acc.jacobian_evals += s.jacobian_evals;
+    acc.linear_solver_setups += s.linear_solver_setups;
+}
+
+/// Sampled-data run: the controller's sampled face ([`SimController::sampled`]; for the paper's
+/// controller `dzctl_core::Controller::step`) at every `k·ts`, its output held (zero-order hold)
+/// while the plant is integrated by classical RK4 with steps of at most
+/// `simulation.plant_max_step`. Rows are recorded at the samples (every `output_dt/ts`-th one
+/// when `output_dt > ts`). Measurement noise (`sensor.noise_std`) is added to x1 at each sample;
+/// the known terms see the measurement in place of x1.
+///
+/// A sample time within `1e-9·ts` of a breakpoint (a command step, the loop closure) is taken to
+/// be that breakpoint, and the sample there sees the value after the jump, as in continuous runs.
+/// With `start = "bumpless"` the controller starts bumplessly at the closure, also when the loop
+/// is closed from t0 (the manual→automatic switch at the first sample).
+///
+/// # Errors
+/// [`RunError::Controller`] when the controller cannot be built; [`RunError::NonFinite`] when
+/// the plant's state or a signal becomes non-finite.
+pub fn run_sampled(
     sc: &Scenario,
     ctrl: &dyn SimController,
     ts: f64,
-    sink: &mut dyn ControllerSink,
+    sink: &mut dyn Sink,
 ) -> Result<RunSummary, RunError> {
-    let k_own = check_own(ctrl)?;
+    let (mut em, k_own) = begin(sc, ctrl, sink)?;
     let plant = sc.plant.as_plant();
     let n = plant.dim();
     let sim = &sc.file.simulation;
     let cmd = sc.file.command.prepare();
     let t_close = sc.t_close();
     let bumpless = sc.file.controller.start == StartPolicy::Bumpless;
+    let mode = if t_close > 0.0 || bumpless {
+        Mode::Manual {
+            u: controller::start_input(sc),
+        }
+    } else {
+        Mode::Auto
+    };
     let filters = if bumpless {
         FilterPolicy::Hold
     } else {
         FilterPolicy::Run
-    };
-    let mode = if t_close > 0.0 || bumpless {
-        Mode::Manual {
-            u: crate::controller::start_input(sc),
-        }
-    } else {
-        Mode::Auto
     };
     let mut face = ctrl.sampled(mode, filters)?;
     let mut x = plant.initial_state();
@@ -922,10 +595,11 @@ fn run_controller_sampled(
         sample_time: Some(ts),
         ..RunSummary::default()
     };
+    let mut faults_since_row = 0usize;
     let mut own = [0.0; MAX_OWN];
     for k in 0..=samples {
         let grid_t = k as f64 * ts;
-        while mark < marks.len() && marks[mark] < grid_t - snap {
+        while marks.get(mark).is_some_and(|&b| b < grid_t - snap) {
             mark += 1;
         }
         let t = match marks.get(mark) {
@@ -941,6 +615,7 @@ fn run_controller_sampled(
             x[0]
         };
         let r = cmd.eval(t);
+        // the known terms see the measurement in place of x1 (and the true measured states)
         let mut xm = [0.0; MAX_PLANT_STATES];
         xm[..n].copy_from_slice(&x[..n]);
         xm[0] = meas;
@@ -948,25 +623,27 @@ fn run_controller_sampled(
         let out = face.step(meas, r, known, if k == 0 { 0.0 } else { ts }, &mut own);
         if out.fault.is_some() {
             summary.faults += 1;
+            faults_since_row += 1;
         }
-        let u = out.u;
         if k % every == 0 || k == samples {
-            let row = ControllerRow {
+            let row = RowIn {
                 t,
                 x: &x[..n],
                 r,
                 core: out.core,
                 own: &own[..k_own],
                 closed: !matches!(out.mode, Mode::Manual { .. }),
+                faults: faults_since_row,
                 faulty: out.fault.is_some(),
             };
-            emit_controller(sink, &row)?;
+            em.emit(sink, &row)?;
+            faults_since_row = 0;
             summary.rows += 1;
         }
         summary.segments += 1;
         if k < samples {
             for j in 0..substeps {
-                rk4_held(plant, grid_t + j as f64 * h, &mut x[..n], u, h);
+                rk4_held(plant, grid_t + j as f64 * h, &mut x[..n], out.u, h);
             }
             if let Some((what, value)) = plant_nonfinite(&x[..n]) {
                 return Err(RunError::NonFinite {
@@ -994,10 +671,11 @@ mod tests {
         let mut file = Scenario::from_toml_str(text).unwrap().file;
         file.simulation.output_dt = 0.01;
         let sc = Scenario::from_file(file).unwrap();
-        let mut whole = Trace::new(sc.plant.as_plant().extra_names(), 1);
+        let ctrl = crate::controller::paper::PaperController::new(&sc);
+        let mut whole = Trace::new(1);
         let mut chunked = whole.clone();
-        run_continuous_chunked(&sc, &mut whole, OUTPUT_CHUNK).unwrap();
-        let s = run_continuous_chunked(&sc, &mut chunked, 37).unwrap();
+        run_continuous_chunked(&sc, &ctrl, &mut whole, OUTPUT_CHUNK).unwrap();
+        let s = run_continuous_chunked(&sc, &ctrl, &mut chunked, 37).unwrap();
         assert_eq!(whole.len(), 1201);
         assert_eq!(chunked.column("t"), whole.column("t"));
         let (a, b) = (chunked.column("x1").unwrap(), whole.column("x1").unwrap());

@@ -8,7 +8,7 @@ use dzctl_core::{InitialState, ParamError, Params};
 use serde::{Deserialize, Serialize};
 
 use crate::command::Command;
-use crate::controller::ControllersSpec;
+use crate::controller::{ControllerName, ControllersSpec};
 use crate::integrate::{Method, Tolerances};
 use crate::plant::PlantError;
 pub use crate::plant::{PlantModel, PlantSpec};
@@ -210,6 +210,11 @@ pub struct SimulationSpec {
     /// Largest RK4 step of the plant between samples (sampled-data runs).
     #[serde(default = "default_plant_step")]
     pub plant_max_step: f64,
+    /// The controller this scenario runs (`run`, `check`, `sweep`, `sampling-study`, `bench`):
+    /// `paper` (the default: `[observer]` and `[controller]`), or a baseline `pid`, `adrc`,
+    /// `smc`, `dsc` with its `[controllers.NAME]` table.
+    #[serde(default)]
+    pub controller: ControllerName,
 }
 
 fn default_method() -> MethodName {
@@ -571,6 +576,16 @@ impl Scenario {
             tol,
         };
         sc.file.controllers.validate(&sc)?;
+        let chosen = sc.file.simulation.controller;
+        if !sc.file.controllers.has(chosen) {
+            return Err(serr(
+                "simulation.controller",
+                format!(
+                    "controller = \"{chosen}\" needs a [controllers.{chosen}] table with its gains \
+                     (docs/scenarios.md)"
+                ),
+            ));
+        }
         Ok(sc)
     }
 
@@ -581,6 +596,17 @@ impl Scenario {
     pub fn with_sample_time(&self, ts: f64) -> Result<Self, ScenarioError> {
         let mut file = self.file.clone();
         file.simulation.sample_time = Some(ts);
+        Self::from_file_and_plant(file, self.plant.clone())
+    }
+
+    /// The same scenario run by the controller `name` (`simulation.controller`), validated
+    /// again: a baseline needs its `[controllers.NAME]` table.
+    ///
+    /// # Errors
+    /// The controller's table is missing (`simulation.controller`).
+    pub fn with_controller(&self, name: ControllerName) -> Result<Self, ScenarioError> {
+        let mut file = self.file.clone();
+        file.simulation.controller = name;
         Self::from_file_and_plant(file, self.plant.clone())
     }
 

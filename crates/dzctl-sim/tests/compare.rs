@@ -7,8 +7,9 @@
 
 use dzctl_sim::claims::Status;
 use dzctl_sim::compare::{compare, parse_controllers};
-use dzctl_sim::controller::{build, paper::PaperController, ControllerName, ControllerTrace};
-use dzctl_sim::record::Trace;
+use dzctl_sim::controller::{build, ControllerName};
+use dzctl_sim::pipeline::{run_into, Options};
+use dzctl_sim::record::{Trace, PAPER_COLUMNS};
 use dzctl_sim::run::{run, run_controller};
 use dzctl_sim::scenario::Scenario;
 
@@ -23,42 +24,78 @@ fn tmp(name: &str) -> std::path::PathBuf {
     d
 }
 
-/// The paper's controller run through the generic interface gives the same plant states, r,
-/// y_d, u_nc, u and own signals as `run`, bit for bit: the same right-hand side in the same
-/// order, the same segments, the same bumpless start. Continuous and sampled.
+/// Every controller runs through the one loop: the paper's records the columns
+/// `timeseries.csv` has always had, a baseline the common core, its own signals and the plant's
+/// extras; `simulation.controller` chooses the controller of `run` and of the pipeline, and a
+/// scenario that names a baseline without its table is refused by name.
 #[test]
-fn paper_controller_through_the_interface_is_the_paper_run() {
-    for ts in [None, Some(0.01)] {
-        let mut sc = Scenario::from_toml_str(CASE2).unwrap();
-        if let Some(ts) = ts {
-            sc = sc.with_sample_time(ts).unwrap();
-        }
-        let mut reference = Trace::new(sc.plant.as_plant().extra_names(), 1);
-        run(&sc, &mut reference).unwrap();
-        let ctrl = PaperController::new(&sc);
-        let mut generic = ControllerTrace::new(sc.plant.as_plant().dim(), &ctrl);
-        run_controller(&sc, &ctrl, &mut generic).unwrap();
-        assert_eq!(generic.len(), reference.len());
-        for (g, r) in [
-            ("t", "t"),
-            ("x1", "x1"),
-            ("x2", "x2"),
-            ("y", "x1"),
-            ("r", "r"),
-            ("y_d", "y_d"),
-            ("u_nc", "u_nc"),
-            ("u", "u"),
-            ("x1_hat", "x1_hat"),
-            ("theta2", "theta2"),
-            ("e1", "e1"),
-            ("T1f", "T1f"),
-            ("closed", "closed"),
-        ] {
-            let (a, b) = (generic.column(g).unwrap(), reference.column(r).unwrap());
-            let same = a.iter().zip(b).all(|(p, q)| p.to_bits() == q.to_bits());
-            assert!(same, "{g} differs from {r} (sample time {ts:?})");
-        }
+fn the_scenario_chooses_its_controller_and_its_columns() {
+    let sc = Scenario::from_toml_str(CASE2).unwrap();
+    let mut paper = Trace::new(1);
+    run(&sc, &mut paper).unwrap();
+    let mut want: Vec<String> = PAPER_COLUMNS.iter().map(|s| (*s).to_string()).collect();
+    want.extend(["v", "c_bi"].map(String::from));
+    assert_eq!(paper.names, want);
+
+    let text = CASE2.replace("[simulation]", "[simulation]\ncontroller = \"pid\"");
+    let pid_sc = Scenario::from_toml_str(&text).unwrap();
+    let mut by_scenario = Trace::new(1);
+    run(&pid_sc, &mut by_scenario).unwrap();
+    let mut by_name = Trace::new(1);
+    let pid = build(&sc, ControllerName::Pid).unwrap();
+    run_controller(&sc, pid.as_ref(), &mut by_name).unwrap();
+    assert_eq!(by_scenario, by_name);
+    assert_eq!(
+        &by_name.names[..7],
+        ["t", "x1", "x2", "y", "r", "u_nc", "u"]
+    );
+    assert_eq!(
+        &by_name.names[by_name.names.len() - 3..],
+        ["closed", "v", "c_bi"]
+    );
+    assert_ne!(by_name.column("u"), paper.column("u"));
+
+    // the pipeline with `controller = pid` in the file, or with the option, writes the same
+    let a = tmp("choose-file");
+    let b = tmp("choose-option");
+    let oa = run_into(&pid_sc, &a, &Options::default(), &|_| {}).unwrap();
+    let opts = Options {
+        controller: Some(ControllerName::Pid),
+        ..Options::default()
+    };
+    let ob = run_into(&sc, &b, &opts, &|_| {}).unwrap();
+    for f in [
+        "timeseries.csv",
+        "result.json",
+        "claims.json",
+        "overlay.svg",
+    ] {
+        assert_eq!(
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+            "{f}"
+        );
     }
+    assert!(!oa.result.unwrap().claims_apply);
+    assert_eq!(
+        ob.report.count(Status::NotApplicable),
+        ob.report.claims.len()
+    );
+
+    let no_table = MSD.replace("[controllers.pid]", "[controllers.unused_pid]");
+    if no_table != MSD {
+        let text = no_table.replace("[simulation]", "[simulation]\ncontroller = \"pid\"");
+        let e = Scenario::from_toml_str(&text).unwrap_err();
+        assert!(
+            e.field.starts_with("controllers") || e.field == "simulation.controller",
+            "{e}"
+        );
+    }
+    let mut file = Scenario::from_toml_str(MSD).unwrap().file;
+    file.controllers.pid = None;
+    file.simulation.controller = ControllerName::Pid;
+    let e = Scenario::from_file(file).unwrap_err();
+    assert_eq!(e.field, "simulation.controller", "{e}");
 }
 
 /// `compare` on case 2 runs all five controllers and writes every file; the paper's
@@ -90,8 +127,7 @@ fn compare_case2_runs_all_five() {
     // the paper's rows are those of `run` (the CSV `dzctl run` writes, through the same sink)
     let out = tmp("case2-run");
     let csv = out.join("timeseries.csv");
-    let mut sink =
-        dzctl_sim::record::CsvSink::create(&csv, sc.plant.as_plant().extra_names()).unwrap();
+    let mut sink = dzctl_sim::record::CsvSink::create(&csv).unwrap();
     run(&sc, &mut sink).unwrap();
     sink.finish().unwrap();
     assert_eq!(
@@ -143,11 +179,11 @@ fn each_baseline_tracks_case2() {
     let mut paper_worst = None;
     for name in ControllerName::ALL {
         let c = build(&sc, name).unwrap();
-        let mut tr = ControllerTrace::new(sc.plant.as_plant().dim(), c.as_ref());
+        let mut tr = Trace::new(1);
         run_controller(&sc, c.as_ref(), &mut tr).unwrap();
         let (t, y, r) = (
             tr.column("t").unwrap(),
-            tr.column("y").unwrap(),
+            tr.column("x1").unwrap(),
             tr.column("r").unwrap(),
         );
         let worst = (0..t.len())
@@ -182,9 +218,9 @@ fn baselines_sampled_face_follows_the_continuous_one() {
         ControllerName::Dsc,
     ] {
         let c = build(&sc, name).unwrap();
-        let mut a = ControllerTrace::new(2, c.as_ref());
+        let mut a = Trace::new(1);
         run_controller(&sc, c.as_ref(), &mut a).unwrap();
-        let mut b = ControllerTrace::new(2, c.as_ref());
+        let mut b = Trace::new(1);
         run_controller(&sd, c.as_ref(), &mut b).unwrap();
         let (ya, yb) = (a.column("y").unwrap(), b.column("y").unwrap());
         assert_eq!(ya.len(), yb.len());

@@ -26,7 +26,7 @@ fn load(name: &str) -> Scenario {
 }
 
 fn trace_of(sc: &Scenario) -> (Trace, RunSummary) {
-    let mut tr = Trace::new(sc.plant.as_plant().extra_names(), 1);
+    let mut tr = Trace::new(1);
     let s = run(sc, &mut tr).unwrap_or_else(|e| panic!("{}: {e}", sc.file.name));
     (tr, s)
 }
@@ -363,10 +363,7 @@ fn any_number_of_recorded_columns() {
     assert_eq!(names.len(), 42, "{names:?}");
     for sc in [base.clone(), base.with_sample_time(0.01).unwrap()] {
         let (tr, _) = trace_of(&sc);
-        assert_eq!(
-            tr.names.len(),
-            dzctl_sim::record::column_names(&[]).len() + 42
-        );
+        assert_eq!(tr.names.len(), dzctl_sim::record::PAPER_COLUMNS.len() + 42);
         let x1 = tr.column("x1").unwrap();
         let w = tr.column("w").unwrap();
         assert!(tr.column("z").unwrap().iter().all(|&z| z == 2.0));

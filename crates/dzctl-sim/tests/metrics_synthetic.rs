@@ -1,9 +1,20 @@
 //! The metrics behind the claims report, on synthetic signals with known answers.
 
+// Test code: its helpers fail by panicking.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
 use dzctl_core::Signals;
+use dzctl_sim::controller::paper::{self, PaperController};
 use dzctl_sim::metrics::{Metrics, MetricsAccumulator, MetricsConfig};
-use dzctl_sim::record::{CsvSink, Row, Sink, Trace};
+use dzctl_sim::record::{Columns, CsvSink, Row, Sink, Trace, TraceError, PAPER_COLUMNS};
+use dzctl_sim::scenario::Scenario;
 use std::f64::consts::PI;
+
+/// The columns of a run of the paper's controller on the reactor (extras v, c_bi).
+fn paper_columns() -> Columns {
+    let sc = Scenario::from_toml_str(include_str!("../../../scenarios/paper-case2.toml")).unwrap();
+    Columns::new(sc.plant.as_plant(), &PaperController::new(&sc))
+}
 
 fn zero_signals() -> Signals {
     Signals {
@@ -45,13 +56,15 @@ const CFG: MetricsConfig = MetricsConfig {
 /// Feeds `n + 1` rows on [0, 10] built by `f(t) -> (plant x, signals, r, delta2)`.
 fn feed(n: usize, f: impl Fn(f64) -> ([f64; 2], Signals, f64, f64)) -> Metrics {
     let mut acc = MetricsAccumulator::new(CFG);
+    acc.begin(&paper_columns());
     for k in 0..=n {
         let t = 10.0 * k as f64 / n as f64;
         let (x, sig, r, delta2) = f(t);
         acc.record(&Row {
             t,
             x: &x,
-            sig: &sig,
+            core: paper::core(&sig),
+            own: &paper::own_values(&sig),
             r,
             delta1: 0.0,
             delta2,
@@ -183,7 +196,8 @@ fn closure_and_command_range() {
 
 #[test]
 fn csv_round_trip() {
-    let mut tr = Trace::new(&["v", "c_bi"], 1);
+    let mut tr = Trace::new(1);
+    tr.begin(&paper_columns());
     for k in 0..50 {
         let t = k as f64 * 0.1;
         let mut s = zero_signals();
@@ -193,7 +207,8 @@ fn csv_round_trip() {
         tr.record(&Row {
             t,
             x: &[t, -t],
-            sig: &s,
+            core: paper::core(&s),
+            own: &paper::own_values(&s),
             r: 0.01,
             delta1: 1e-20,
             delta2: -2.5,
@@ -211,7 +226,8 @@ fn csv_round_trip() {
     let back = Trace::read_csv(&p).unwrap();
     assert_eq!(back.names, tr.names);
     // the streamed writer that `dzctl run` uses gives the same file
-    let mut sink = CsvSink::create(&dir.join("s.csv"), &["v", "c_bi"]).unwrap();
+    let mut sink = CsvSink::create(&dir.join("s.csv")).unwrap();
+    sink.begin(&paper_columns());
     for i in 0..tr.len() {
         let c = |n: &str| tr.column(n).unwrap()[i];
         let mut s = zero_signals();
@@ -221,7 +237,8 @@ fn csv_round_trip() {
         sink.record(&Row {
             t: c("t"),
             x: &[c("x1"), c("x2")],
-            sig: &s,
+            core: paper::core(&s),
+            own: &paper::own_values(&s),
             r: c("r"),
             delta1: c("delta1"),
             delta2: c("delta2"),
@@ -237,16 +254,18 @@ fn csv_round_trip() {
         std::fs::read_to_string(dir.join("s.csv")).unwrap(),
         std::fs::read_to_string(&p).unwrap()
     );
-    assert_eq!(
-        back.names[..15],
-        dzctl_sim::record::BASE_COLUMNS.map(String::from)
-    );
+    assert_eq!(back.names[..21], PAPER_COLUMNS.map(String::from));
     assert_eq!(back.columns, tr.columns, "values round-trip exactly");
     // a corrupted cell is reported with row and column
     let text = std::fs::read_to_string(&p).unwrap().replacen("3e0", "x", 1);
     std::fs::write(&p, text).unwrap();
     let e = Trace::read_csv(&p).unwrap_err();
-    assert!(e.contains("row") && e.contains("not a number"), "{e}");
+    assert!(matches!(&e, TraceError::Cell { row: 2, .. }), "{e:?}");
+    let text = e.to_string();
+    assert!(
+        text.contains("row 2") && text.contains("not a number"),
+        "{text}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -33,7 +33,7 @@ fn load(text: &str) -> Result<Scenario, ScenarioError> {
 }
 
 fn trace_of(sc: &Scenario) -> (Trace, RunSummary) {
-    let mut tr = Trace::new(sc.plant.as_plant().extra_names(), 1);
+    let mut tr = Trace::new(1);
     let s = run(sc, &mut tr).unwrap();
     (tr, s)
 }

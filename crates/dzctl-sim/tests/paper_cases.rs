@@ -114,7 +114,7 @@ fn trace_at(text: &str, rtol: f64, atol: f64) -> Trace {
     file.simulation.atol = atol;
     file.simulation.output_dt = 0.01;
     let sc = Scenario::from_file(file).unwrap();
-    let mut tr = Trace::new(sc.plant.as_plant().extra_names(), 1);
+    let mut tr = Trace::new(1);
     run(&sc, &mut tr).unwrap();
     tr
 }

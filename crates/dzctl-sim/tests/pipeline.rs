@@ -64,7 +64,7 @@ fn everything_is_written_and_matches_a_direct_run() {
     assert_eq!(*stages.borrow(), [Stage::Simulating, Stage::Plotting]);
 
     // The CSV holds every row of the same run, bit for bit.
-    let mut direct = Trace::new(sc.plant.as_plant().extra_names(), 1);
+    let mut direct = Trace::new(1);
     let summary = run(&sc, &mut direct).unwrap();
     let csv = Trace::read_csv(&dir.join("timeseries.csv")).unwrap();
     assert_eq!(csv.len(), direct.len());
@@ -99,6 +99,7 @@ fn options_choose_the_files_and_the_sample_time() {
         timeseries: false,
         figures: false,
         claims: true,
+        ..Options::default()
     };
     let out = run_into(&sc, &dir, &opts, &|s| assert_ne!(s, Stage::Plotting)).unwrap();
     assert_eq!(names(&out.files), ["claims.md", "claims.json"]);
@@ -112,6 +113,7 @@ fn options_choose_the_files_and_the_sample_time() {
         timeseries: false,
         figures: false,
         claims: false,
+        ..Options::default()
     };
     let out = run_into(&sc, &dir, &none, &|_| {}).unwrap();
     assert!(out.files.is_empty());

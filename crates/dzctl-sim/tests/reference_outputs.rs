@@ -42,7 +42,7 @@ fn scenario(file: &str, edit: impl FnOnce(&mut dzctl_sim::scenario::ScenarioFile
 /// against the output's scale.
 fn worst(sc: &Scenario, name: &str, skip: &[f64]) -> (f64, String, f64) {
     let old = reference(name);
-    let mut new = Trace::new(sc.plant.as_plant().extra_names(), 1);
+    let mut new = Trace::new(1);
     run(sc, &mut new).unwrap();
     assert_eq!(new.names, old.names, "{name}: columns");
     let t_new = new.column("t").unwrap();

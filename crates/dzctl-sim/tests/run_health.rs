@@ -108,7 +108,7 @@ fn divergence_is_an_error() {
         f.simulation.plant_max_step = 0.01;
     })
     .unwrap();
-    let mut tr = Trace::new(&[], 1);
+    let mut tr = Trace::new(1);
     match run(&sc, &mut tr) {
         Err(RunError::NonFinite { t, what, value }) => {
             assert!(t > 0.0 && t <= 12.0, "{t}");
@@ -126,7 +126,7 @@ fn overflowing_gain_never_reports() {
     match with("paper-case2.toml", |f| f.controller.k_c2 = 1e308) {
         Err(e) => assert_eq!(e.field, "controller.k_c2", "{e}"),
         Ok(sc) => {
-            let mut tr = Trace::new(&["v", "c_bi"], 1);
+            let mut tr = Trace::new(1);
             let r = run(&sc, &mut tr);
             assert!(matches!(r, Err(RunError::NonFinite { .. })), "{r:?}");
         }
@@ -189,7 +189,7 @@ fn a_command_step_does_not_leak_into_the_segment_before_it() {
                 }
             })
             .unwrap();
-            let mut tr = Trace::new(&["v", "c_bi"], 1);
+            let mut tr = Trace::new(1);
             run(&sc, &mut tr).unwrap();
             tr
         })
@@ -220,7 +220,7 @@ fn a_command_step_does_not_leak_into_the_segment_before_it() {
 fn the_row_at_the_closure_is_after_the_jump() {
     for t_close in [1.9, 2.0, 2.3, 3.3] {
         let sc = with("paper-case2.toml", |f| f.open_loop.duration = t_close).unwrap();
-        let mut tr = Trace::new(&["v", "c_bi"], 1);
+        let mut tr = Trace::new(1);
         run(&sc, &mut tr).unwrap();
         let t = tr.column("t").unwrap();
         let k = t
@@ -251,7 +251,7 @@ fn bumpless_start_applies_without_an_open_loop_phase() {
     for ts in [None, Some(0.01)] {
         let sc = with("mass-spring-damper.toml", |f| f.simulation.sample_time = ts).unwrap();
         assert_eq!(sc.t_close(), 0.0);
-        let mut tr = Trace::new(&[], 1);
+        let mut tr = Trace::new(1);
         run(&sc, &mut tr).unwrap();
         let (t1, t1f) = (tr.column("T1").unwrap()[0], tr.column("T1f").unwrap()[0]);
         assert!(t1 > 0.0);
@@ -315,7 +315,7 @@ fn the_bumpless_rest_is_x1_hat_or_the_measurement() {
                 f.simulation.horizon = 3.0;
             })
             .unwrap();
-            let mut tr = Trace::new(&["v", "c_bi"], 1);
+            let mut tr = Trace::new(1);
             run(&sc, &mut tr).unwrap();
             let closed = tr.column("closed").unwrap();
             let i = closed.iter().position(|&c| c > 0.5).unwrap();

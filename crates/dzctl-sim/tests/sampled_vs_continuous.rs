@@ -16,9 +16,10 @@ use std::time::Instant;
 
 use dzctl_core::{Controller, FilterPolicy, Mode, Options};
 use dzctl_sim::claims::metrics_config;
+use dzctl_sim::controller::paper::{self, PaperController};
 use dzctl_sim::metrics::{Metrics, MetricsAccumulator};
 use dzctl_sim::plant::{rk4_held, true_deltas};
-use dzctl_sim::record::{Row, Sink, Trace};
+use dzctl_sim::record::{Columns, Row, Sink, Trace};
 use dzctl_sim::run::{run_continuous, run_sampled};
 use dzctl_sim::scenario::{Scenario, StartPolicy};
 
@@ -81,20 +82,19 @@ fn observed_orders(e: &[f64]) -> Vec<f64> {
 
 /// Runs the convergence study for one scenario and checks it.
 fn converges_at_first_order(sc: &Scenario) {
-    let extras = sc.plant.as_plant().extra_names();
     let mut file = sc.file.clone();
     file.simulation.output_dt = TS_MIN;
     let csc = Scenario::from_file(file).unwrap();
-    let mut cont = Trace::new(extras, 1);
-    run_continuous(&csc, &mut cont).unwrap();
+    let mut cont = Trace::new(1);
+    run_continuous(&csc, &PaperController::new(&csc), &mut cont).unwrap();
     let mut ex = Vec::new();
     let mut eu = Vec::new();
     for ts in TS {
         let mut file = sc.file.clone();
         file.simulation.output_dt = ts; // a row at every sample
         let ssc = Scenario::from_file(file).unwrap();
-        let mut samp = Trace::new(extras, 1);
-        let summary = run_sampled(&ssc, ts, &mut samp).unwrap();
+        let mut samp = Trace::new(1);
+        let summary = run_sampled(&ssc, &PaperController::new(&ssc), ts, &mut samp).unwrap();
         assert_eq!(summary.faults, 0, "TS = {ts}: faulty samples");
         let (x, u, n) = errors(&cont, &samp);
         assert!(n > 100, "TS = {ts}: only {n} closed-loop samples compared");
@@ -187,6 +187,7 @@ fn run_with(sc: &Scenario, ts: f64, opts: Options, sink: &mut dyn Sink) -> (f64,
     let sub = ((ts / sc.file.simulation.plant_max_step).ceil() as usize).max(1);
     let hp = ts / sub as f64;
     let mut busy = 0.0;
+    sink.begin(&Columns::new(plant, &PaperController::new(sc)));
     for k in 0..=samples {
         let t = k as f64 * ts;
         if t >= t_close - 1e-12 && matches!(ctrl.mode(), Mode::Manual { .. }) {
@@ -199,14 +200,13 @@ fn run_with(sc: &Scenario, ts: f64, opts: Options, sink: &mut dyn Sink) -> (f64,
         busy += clock.elapsed().as_secs_f64();
         assert!(out.fault.is_none(), "{} TS = {ts}: fault", sc.file.name);
         let u = out.u();
-        let mut sig = out.signals;
-        sig.x1 = x[0];
         let (d1, d2) = true_deltas(plant, t, &x[..n], u, p.a_2, p.b_m);
         sink.record(&Row {
             t,
             x: &x[..n],
-            sig: &sig,
             r,
+            core: paper::core(&out.signals),
+            own: &paper::own_values(&out.signals),
             delta1: d1,
             delta2: d2,
             neg_f1a: -plant.known(t, &x[..n]).f_1a,
@@ -269,7 +269,7 @@ fn experiment_hold_or_integration() {
             let n_def = default_substeps(&sc, ts);
             let mut line = format!("| {} | {ts} | {n_def} | ", sc.file.name);
             let m_rs = metrics_of(&sc, |acc| {
-                run_sampled(&sc, ts, acc).unwrap();
+                run_sampled(&sc, &PaperController::new(&sc), ts, acc).unwrap();
             });
             let mut busy = (0.0, 0);
             let m_def = metrics_of(&sc, |acc| busy = run_with(&sc, ts, options(&sc, None), acc));

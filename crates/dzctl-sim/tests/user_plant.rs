@@ -59,7 +59,7 @@ impl Plant for Twin {
 }
 
 fn trace(sc: &Scenario) -> Trace {
-    let mut tr = Trace::new(sc.plant.as_plant().extra_names(), 1);
+    let mut tr = Trace::new(1);
     run(sc, &mut tr).unwrap();
     tr
 }
@@ -137,15 +137,53 @@ fn a_plant_of_the_wrong_size_is_a_named_error() {
     assert!(e.message.contains("1 states"), "{e}");
 }
 
+/// The example runs its plant with the paper's controller, a baseline and a controller of its
+/// own through the pipeline: each writes its time series, figure and report, and each follows
+/// the command.
 #[test]
-fn the_example_runs_its_plant_through_claims_figures_and_a_baseline() {
+fn the_example_runs_its_plant_and_its_controller_through_the_pipeline() {
     let dir = std::env::temp_dir().join(format!("dzctl-own-plant-{}", std::process::id()));
     let o = own_plant::run_example(&dir).unwrap();
     assert_eq!(o.report.claims.len(), 9);
-    assert!(o.figures.iter().all(|p| p.is_file()), "{:?}", o.figures);
-    // both controllers follow the command: IAE well below that of staying at rest (0.5 m for
-    // 5 s, then 0.2 m for 6 s: 3.7)
-    assert!(o.iae.0 > 0.0 && o.iae.0 < 2.0, "{:?}", o.iae);
-    assert!(o.iae.1 > 0.0 && o.iae.1 < 2.0, "{:?}", o.iae);
+    assert!(o.files.iter().all(|p| p.is_file()), "{:?}", o.files);
+    for (sub, files) in [
+        (
+            "paper",
+            &[
+                "timeseries.csv",
+                "observer.png",
+                "controller.png",
+                "claims.json",
+            ][..],
+        ),
+        (
+            "pid",
+            &[
+                "timeseries.csv",
+                "overlay.png",
+                "claims.json",
+                "result.json",
+            ][..],
+        ),
+        (
+            "filtered_pd",
+            &["timeseries.csv", "overlay.png", "result.json"][..],
+        ),
+    ] {
+        for f in files {
+            assert!(dir.join(sub).join(f).is_file(), "{sub}/{f}");
+        }
+    }
+    // the user's controller records its own signal beside the common core
+    let tr = Trace::read_csv(&dir.join("filtered_pd/timeseries.csv")).unwrap();
+    assert_eq!(
+        tr.names,
+        ["t", "x1", "x2", "y", "r", "u_nc", "u", "y_f", "closed"]
+    );
+    // all three follow the command: IAE well below that of staying at rest (0.5 m for 5 s,
+    // then 0.2 m for 6 s: 3.7)
+    for v in o.iae {
+        assert!(v > 0.0 && v < 2.0, "{:?}", o.iae);
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

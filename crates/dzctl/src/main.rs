@@ -23,6 +23,7 @@ use std::time::Duration;
 
 use clap::{Parser, Subcommand};
 use dzctl_sim::outdir::{check_name, InputFile, OutputDir, Provenance};
+use dzctl_sim::pipeline::Options;
 use dzctl_sim::scenario::Scenario;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -55,11 +56,12 @@ enum Command {
         /// Use the sampled-data controller with this sample time (zero-order hold).
         #[arg(long)]
         sample_time: Option<f64>,
-        /// The controller: `paper` (the default, the paper's outputs), or a baseline (`pid`,
-        /// `adrc`, `smc`, `dsc`) with its `[controllers.NAME]` table, which writes its time
-        /// series, `result.json` (metrics) and `overlay.{png,svg}`.
-        #[arg(long, default_value = "paper")]
-        controller: String,
+        /// The controller, instead of the scenario's `simulation.controller` (by default the
+        /// paper's): `paper`, or a baseline (`pid`, `adrc`, `smc`, `dsc`) with its
+        /// `[controllers.NAME]` table, which writes its time series, `result.json` (metrics),
+        /// `overlay.{png,svg}` and `claims.md|json` (claims not applicable, run health).
+        #[arg(long)]
+        controller: Option<String>,
     },
     /// Validate a scenario file and print the theorems' condition report.
     Check {
@@ -139,31 +141,34 @@ fn cmd_run(
     scenario: PathBuf,
     out: Option<PathBuf>,
     ts: Option<f64>,
-    controller: &str,
+    controller: Option<&str>,
 ) -> Result<(), CliError> {
-    let name = dzctl_sim::controller::ControllerName::parse(controller).ok_or_else(|| {
-        CliError::Input(format!(
-            "--controller: {}",
-            dzctl_sim::compare::UnknownController {
-                name: controller.to_string()
-            }
-        ))
-    })?;
-    let (mut sc, input) = load_with_hash(&scenario)?;
+    let controller = controller
+        .map(|c| {
+            dzctl_sim::controller::ControllerName::parse(c).ok_or_else(|| {
+                CliError::Input(format!(
+                    "--controller: {}",
+                    dzctl_sim::compare::UnknownController {
+                        name: c.to_string()
+                    }
+                ))
+            })
+        })
+        .transpose()?;
+    let (sc, input) = load_with_hash(&scenario)?;
     let source = scenario.display().to_string();
-    if let Some(ts) = ts {
-        sc = sc.with_sample_time(ts).map_err(|mut e| {
-            e.file = Some(source.clone());
-            CliError::Input(e.to_string())
-        })?;
-    }
+    // the options are the library's to validate, before any folder is made
+    let opts = Options {
+        sample_time: ts,
+        controller,
+        ..Options::default()
+    };
+    let sc = dzctl_sim::pipeline::scenario_for(&sc, &opts)
+        .map_err(|e| output::pipeline_error(&source, &e))?;
     let dir = match out {
         Some(d) => d,
         None => default_out(&source, "name", &sc.file.name, &sc.file.name)?,
     };
-    if name != dzctl_sim::controller::ControllerName::Paper {
-        return run_baseline(&sc, name, &source, &dir, input);
-    }
     let od = OutputDir::begin(&dir)?;
     warn_stale(&od);
     let pb = spinner();
@@ -176,25 +181,44 @@ fn cmd_run(
         args: command_line(),
         inputs: vec![input],
     })?;
-    outln!(
-        "{}: {} of {} claims hold; wrote {} files to {}",
-        sc.file.name,
-        w.report.holding(),
-        w.report.claims.len(),
-        w.files.len(),
-        dir.display()
-    );
-    for c in &w.report.claims {
-        outln!(
-            "  [{}] {}",
-            // a failure in capitals, the rest as the reports write them
-            if c.status == dzctl_sim::claims::Status::Fails {
-                "FAILS"
-            } else {
-                c.status.as_str()
-            },
-            c.id
-        );
+    match &w.result {
+        Some(r) if !r.claims_apply => {
+            let f = |v: Option<f64>| v.map_or_else(|| "–".to_string(), |x| format!("{x:.4e}"));
+            outln!(
+                "{} ({}): IAE {}, ISE {}, max |e| {}, TV(u) {}; claims of Theorems 1–2 not \
+                 applicable; wrote {} files to {}",
+                sc.file.name,
+                r.name,
+                f(r.window.iae),
+                f(r.window.ise),
+                f(r.window.max_abs_error),
+                f(r.window.u_total_variation),
+                w.files.len(),
+                dir.display()
+            );
+        }
+        _ => {
+            outln!(
+                "{}: {} of {} claims hold; wrote {} files to {}",
+                sc.file.name,
+                w.report.holding(),
+                w.report.claims.len(),
+                w.files.len(),
+                dir.display()
+            );
+            for c in &w.report.claims {
+                outln!(
+                    "  [{}] {}",
+                    // a failure in capitals, the rest as the reports write them
+                    if c.status == dzctl_sim::claims::Status::Fails {
+                        "FAILS"
+                    } else {
+                        c.status.as_str()
+                    },
+                    c.id
+                );
+            }
+        }
     }
     let s = &w.summary;
     match s.sample_time {
@@ -210,44 +234,6 @@ fn cmd_run(
             s.segments
         ),
     }
-    Ok(())
-}
-
-/// `dzctl run --controller NAME` for a baseline: its time series, metrics and figure.
-fn run_baseline(
-    sc: &Scenario,
-    name: dzctl_sim::controller::ControllerName,
-    source: &str,
-    dir: &std::path::Path,
-    input: InputFile,
-) -> Result<(), CliError> {
-    dzctl_sim::controller::build(sc, name).map_err(|mut e| {
-        e.file = Some(source.to_string());
-        CliError::Input(e.to_string())
-    })?;
-    let od = OutputDir::begin(dir)?;
-    warn_stale(&od);
-    let pb = spinner();
-    pb.set_message(format!("{}: simulating ({name})", sc.file.name));
-    let r = dzctl_sim::compare::run_and_write(sc, name, od.path())
-        .map_err(|e| CliError::Run(format!("{source}: {e}")))?;
-    pb.finish_and_clear();
-    od.commit(&Provenance {
-        command: "run".into(),
-        args: command_line(),
-        inputs: vec![input],
-    })?;
-    let f = |v: Option<f64>| v.map_or_else(|| "–".to_string(), |x| format!("{x:.4e}"));
-    outln!(
-        "{} ({name}): IAE {}, ISE {}, max |e| {}, TV(u) {}; claims of Theorems 1–2 not \
-         applicable; wrote {}",
-        sc.file.name,
-        f(r.window.iae),
-        f(r.window.ise),
-        f(r.window.max_abs_error),
-        f(r.window.u_total_variation),
-        dir.display()
-    );
     Ok(())
 }
 
@@ -285,7 +271,7 @@ fn main() -> ExitCode {
             out,
             sample_time,
             controller,
-        } => cmd_run(scenario, out, sample_time, &controller),
+        } => cmd_run(scenario, out, sample_time, controller.as_deref()),
         Command::Check { scenario } => cmd_check(scenario),
         Command::Sweep(a) => sweep_cmd::run(a),
         Command::SweepMerge(a) => sweep_cmd::merge(a),

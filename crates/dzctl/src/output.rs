@@ -11,7 +11,7 @@ use crate::error::CliError;
 /// a refused option is an input error (exit code 2).
 pub fn pipeline_error(source: &str, e: &PipelineError) -> CliError {
     match e {
-        PipelineError::SampleTime(s) => {
+        PipelineError::SampleTime(s) | PipelineError::Controller(s) => {
             let mut s = s.clone();
             s.file = Some(source.to_string());
             CliError::Input(s.to_string())
@@ -21,9 +21,9 @@ pub fn pipeline_error(source: &str, e: &PipelineError) -> CliError {
     }
 }
 
-/// Runs `sc` (read from `source`, named first in errors) and writes `timeseries.csv`,
-/// `observer.{png,svg}`, `controller.{png,svg}`, `claims.md` and `claims.json` into `dir` (the
-/// partial folder of an [`dzctl_sim::outdir::OutputDir`]).
+/// Runs `sc` with its controller (read from `source`, named first in errors) and writes what
+/// `dzctl run` writes into `dir` (the partial folder of an [`dzctl_sim::outdir::OutputDir`]):
+/// `timeseries.csv`, the figures and `claims.md|json` ([`dzctl_sim::pipeline`]).
 pub fn run_and_write(
     sc: &Scenario,
     source: &str,

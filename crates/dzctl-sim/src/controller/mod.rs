@@ -14,9 +14,10 @@
 //! - whether it has the paper's signals (x̂1, x̂2, θ̂, e1, …), so that the claims of Theorems 1–2
 //!   apply ([`SimController::has_paper_signals`]).
 //!
-//! The recorded columns of a run through this interface ([`ControllerTrace`]) are the common core
-//! `t`, the plant states `x1, x2, …`, `y` (= x1), `r`, `y_d` (where a reference model exists),
-//! `u_nc`, `u`, then the controller's own signals, then `closed`.
+//! The recorded columns of a run are the controller's [`SimController::layout`]: by default the
+//! common core `t`, `x1`, `x2`, `y` (= x1), `r`, `y_d` (where a reference model exists), `u_nc`,
+//! `u`, then the controller's own signals, `closed` and the plant's extras
+//! ([`crate::record::Columns`]).
 //!
 //! An enum would also do (five kinds, known at compile time); a trait object is used because a
 //! library user can then hand `run::run_controller` a controller of their own.
@@ -27,21 +28,21 @@ pub mod paper;
 pub mod pid;
 pub mod smc;
 
-use std::path::Path;
-
 use dzctl_core::baseline::{Law, Sampled, SignalSet};
 use dzctl_core::guard::GuardOptions;
 use dzctl_core::{Drive, Fault, FilterPolicy, Inputs, KnownTerms, Mode, ParamError};
 use serde::{Deserialize, Serialize};
 
+use crate::record::Column;
 use crate::scenario::{Scenario, ScenarioError, StartPolicy};
 
 /// The controllers dzctl has, in the order `--controllers all` runs them.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 #[non_exhaustive]
 pub enum ControllerName {
     /// The paper's observer-based adaptive controller with dead-zone Lyapunov functions.
+    #[default]
     Paper,
     /// PID with anti-windup (`dzctl_core::baseline::pid`).
     Pid,
@@ -143,8 +144,14 @@ pub trait SimController: Send + Sync {
     fn signal_names(&self) -> &[&'static str];
     /// True when it has a reference model (`y_d` is recorded).
     fn has_reference(&self) -> bool;
-    /// True when it has the paper's signals, so that the claims of Theorems 1–2 apply.
+    /// True when it has the paper's signals, so that the claims of Theorems 1–2 apply: own
+    /// signals named as in [`paper::SIGNAL_NAMES`].
     fn has_paper_signals(&self) -> bool;
+    /// The recorded columns, in order, for a plant with `n_extras` extras; the default is
+    /// [`Column::default_layout`].
+    fn layout(&self, n_extras: usize) -> Vec<Column> {
+        Column::default_layout(self.has_reference(), self.signal_names().len(), n_extras)
+    }
     /// `(u_min, u_max)`.
     fn limits(&self) -> (f64, f64);
     /// The parameters, for reports.
@@ -470,131 +477,5 @@ pub fn build(sc: &Scenario, name: ControllerName) -> Result<Box<dyn SimControlle
         ControllerName::Adrc => specs.adrc.as_ref().ok_or_else(missing)?.build(sc),
         ControllerName::Smc => specs.smc.as_ref().ok_or_else(missing)?.build(sc),
         ControllerName::Dsc => specs.dsc.as_ref().ok_or_else(missing)?.build(sc),
-    }
-}
-
-/// One recorded instant of a run through [`SimController`].
-#[derive(Clone, Copy, Debug)]
-pub struct ControllerRow<'a> {
-    /// Time.
-    pub t: f64,
-    /// Plant states.
-    pub x: &'a [f64],
-    /// Command r.
-    pub r: f64,
-    /// The common signals.
-    pub core: CoreSignals,
-    /// The controller's own signals, in the order of [`SimController::signal_names`].
-    pub own: &'a [f64],
-    /// The loop is closed.
-    pub closed: bool,
-    /// The row's controller sample was faulty (sampled runs).
-    pub faulty: bool,
-}
-
-/// Receives the rows of a run through [`SimController`], in time order.
-pub trait ControllerSink {
-    /// One row.
-    fn record(&mut self, row: &ControllerRow<'_>);
-}
-
-/// A recorded time series of a run through [`SimController`], column by column.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ControllerTrace {
-    /// Column names: `t`, the plant states, `y`, `r`, `y_d` (if any), `u_nc`, `u`, the
-    /// controller's own signals, `closed`.
-    pub names: Vec<String>,
-    /// Column values.
-    pub columns: Vec<Vec<f64>>,
-    n_plant: usize,
-    has_ref: bool,
-}
-
-impl ControllerTrace {
-    /// An empty trace for a plant with `n_plant` states and the controller `c`.
-    #[must_use]
-    pub fn new(n_plant: usize, c: &dyn SimController) -> Self {
-        let mut names = vec!["t".to_string()];
-        names.extend((1..=n_plant).map(|i| format!("x{i}")));
-        names.extend(["y", "r"].map(String::from));
-        if c.has_reference() {
-            names.push("y_d".into());
-        }
-        names.extend(["u_nc", "u"].map(String::from));
-        names.extend(c.signal_names().iter().map(|s| (*s).to_string()));
-        names.push("closed".into());
-        let columns = vec![Vec::new(); names.len()];
-        Self {
-            names,
-            columns,
-            n_plant,
-            has_ref: c.has_reference(),
-        }
-    }
-
-    /// Number of rows.
-    #[must_use]
-    pub fn len(&self) -> usize {
-        self.columns.first().map_or(0, Vec::len)
-    }
-
-    /// True when no row was recorded.
-    #[must_use]
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
-    /// The column called `name`.
-    #[must_use]
-    pub fn column(&self, name: &str) -> Option<&[f64]> {
-        self.names
-            .iter()
-            .position(|n| n == name)
-            .map(|i| self.columns[i].as_slice())
-    }
-
-    /// Writes the trace as CSV with a header row (numbers as `{:e}`, as `timeseries.csv`).
-    ///
-    /// # Errors
-    /// I/O or CSV errors.
-    pub fn write_csv(&self, path: &Path) -> Result<(), csv::Error> {
-        let mut w = csv::Writer::from_path(path)?;
-        w.write_record(&self.names)?;
-        let mut rec = Vec::with_capacity(self.names.len());
-        for i in 0..self.len() {
-            rec.clear();
-            for c in &self.columns {
-                rec.push(format!("{:e}", c[i]));
-            }
-            w.write_record(&rec)?;
-        }
-        w.flush()?;
-        Ok(())
-    }
-}
-
-impl ControllerSink for ControllerTrace {
-    fn record(&mut self, row: &ControllerRow<'_>) {
-        let mut cols = self.columns.iter_mut();
-        let mut push = |v: f64| {
-            if let Some(c) = cols.next() {
-                c.push(v);
-            }
-        };
-        push(row.t);
-        for i in 0..self.n_plant {
-            push(row.x.get(i).copied().unwrap_or(f64::NAN));
-        }
-        push(row.x[0]);
-        push(row.r);
-        if self.has_ref {
-            push(row.core.y_d.unwrap_or(f64::NAN));
-        }
-        push(row.core.u_nc);
-        push(row.core.u);
-        for v in row.own {
-            push(*v);
-        }
-        push(if row.closed { 1.0 } else { 0.0 });
     }
 }

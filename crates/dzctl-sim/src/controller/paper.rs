@@ -9,21 +9,66 @@ use dzctl_core::{
 };
 
 use super::{CoreSignals, SampledFace, SampledStep, SimController};
+use crate::record::Column;
 use crate::scenario::Scenario;
 
 /// State names, in the order of `LoopState::to_array`.
 pub const STATE_NAMES: [&str; N_STATES] =
     ["x1_hat", "x2_hat", "theta1", "theta2", "T1f", "z1", "y_d"];
 
-/// The own signals recorded, in this order (the paper's columns of `timeseries.csv` besides the
-/// common core).
-pub const SIGNAL_NAMES: [&str; 11] = [
-    "x1_hat", "x2_hat", "theta1", "theta2", "e1", "e2", "T1", "T1f", "x2df", "f_v1", "yd_dot",
+/// The own signals, in this order: the paper's columns of `timeseries.csv` besides the common
+/// core, and `f1a_clamped` (1 when −f_1a was raised to its floor, eq. 7's guard; read by the run
+/// health of the claims, not written to `timeseries.csv`).
+pub const SIGNAL_NAMES: [&str; 12] = [
+    "x1_hat",
+    "x2_hat",
+    "theta1",
+    "theta2",
+    "e1",
+    "e2",
+    "T1",
+    "T1f",
+    "x2df",
+    "f_v1",
+    "yd_dot",
+    "f1a_clamped",
 ];
 
-/// Writes the own signals of `s` in the order of [`SIGNAL_NAMES`].
-fn write_own(s: &Signals, own: &mut [f64]) {
-    let v = [
+/// The columns of `timeseries.csv` for the paper's controller ([`crate::record::PAPER_COLUMNS`],
+/// then the plant's extras), as [`SIGNAL_NAMES`] indices and the common core.
+fn paper_layout(n_extras: usize) -> Vec<Column> {
+    let mut v = vec![
+        Column::T,
+        Column::X(0),
+        Column::X(1),
+        Column::Own(0),
+        Column::Own(1),
+        Column::Own(2),
+        Column::Own(3),
+        Column::YD,
+        Column::R,
+        Column::Own(4),
+        Column::Own(5),
+        Column::UNc,
+        Column::U,
+        Column::Own(6),
+        Column::Own(7),
+        Column::Own(8),
+        Column::Own(9),
+        Column::Own(10),
+        Column::Delta1,
+        Column::Delta2,
+        Column::Closed,
+    ];
+    v.extend((0..n_extras).map(Column::Extra));
+    v
+}
+
+/// The own signals of `s` in the order of [`SIGNAL_NAMES`] (what a [`crate::record::Row`] of the
+/// paper's controller carries in `own`).
+#[must_use]
+pub fn own_values(s: &Signals) -> [f64; 12] {
+    [
         s.x1_hat,
         s.x2_hat,
         s.theta_hat[0],
@@ -35,12 +80,20 @@ fn write_own(s: &Signals, own: &mut [f64]) {
         s.x2df,
         s.f_v1,
         s.yd_dot,
-    ];
+        if s.f1a_clamped { 1.0 } else { 0.0 },
+    ]
+}
+
+/// Writes the own signals of `s` in the order of [`SIGNAL_NAMES`].
+fn write_own(s: &Signals, own: &mut [f64]) {
+    let v = own_values(s);
     let n = own.len().min(v.len());
     own[..n].copy_from_slice(&v[..n]);
 }
 
-fn core(s: &Signals) -> CoreSignals {
+/// The common signals of `s` (u_nc, u, y_d).
+#[must_use]
+pub fn core(s: &Signals) -> CoreSignals {
     CoreSignals {
         u_nc: s.u_nc,
         u: s.u,
@@ -86,6 +139,9 @@ impl SimController for PaperController {
     }
     fn has_paper_signals(&self) -> bool {
         true
+    }
+    fn layout(&self, n_extras: usize) -> Vec<Column> {
+        paper_layout(n_extras)
     }
     fn limits(&self) -> (f64, f64) {
         (self.params.u_min, self.params.u_max)

@@ -21,7 +21,7 @@ use std::sync::{Mutex, OnceLock};
 pub use super::PlantError;
 use super::{check::err as perr, Plant, Units, MAX_PLANT_STATES};
 use crate::expr::{Compiled, Func, Resolver, Switch, Symbol};
-use crate::record::{BASE_COLUMNS, SIGNAL_COLUMNS};
+use crate::record::PAPER_COLUMNS;
 use dzctl_core::KnownTerms;
 use serde::{Deserialize, Serialize};
 
@@ -378,7 +378,7 @@ impl ExpressionPlant {
             names.push(intern(name));
         }
         for name in &names {
-            if BASE_COLUMNS.contains(name) || SIGNAL_COLUMNS.contains(name) {
+            if PAPER_COLUMNS.contains(name) || *name == "y" {
                 return Err(perr(
                     "states",
                     format!("`{name}` would repeat a recorded column of the same name"),

@@ -242,7 +242,7 @@ pub fn trace_figure(sc: &Scenario, ts_list: &[f64]) -> Result<Figure, StudyError
     variants.extend(ts_list.iter().map(|&t| Some(t)));
     for v in variants {
         let (vsc, _) = variant(sc, v)?;
-        let mut trace = Trace::new(plant.extra_names(), 1);
+        let mut trace = Trace::new(1);
         run_scenario(&vsc, &mut trace).map_err(|source| StudyError::Run {
             scenario: sc.file.name.clone(),
             ts: v,

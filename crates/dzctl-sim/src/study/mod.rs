@@ -20,9 +20,10 @@ use std::path::{Path, PathBuf};
 
 use dzctl_plot::{render_figure, PlotError};
 
-use crate::claims::{evaluate, metrics_config};
+use crate::claims::{self, metrics_config};
+use crate::controller;
 use crate::metrics::{Metrics, MetricsAccumulator};
-use crate::run::{run as run_scenario, RunError};
+use crate::run::{run_controller, RunError};
 use crate::scenario::{Scenario, ScenarioError};
 
 pub use figures::{study_figure, trace_figure};
@@ -276,15 +277,19 @@ pub(crate) fn variant(base: &Scenario, ts: Option<f64>) -> Result<(Scenario, boo
     Ok((sc, noise_removed))
 }
 
-/// Runs one variant into a metrics accumulator and evaluates the claims.
+/// Runs one variant (with the scenario's controller) into a metrics accumulator and judges the
+/// claims.
 fn measure(sc: &Scenario) -> Result<StudyRow, StudyError> {
-    let mut acc = MetricsAccumulator::new(metrics_config(sc));
-    let summary = run_scenario(sc, &mut acc).map_err(|source| StudyError::Run {
+    let run_err = |source| StudyError::Run {
         scenario: sc.file.name.clone(),
         ts: sc.file.simulation.sample_time,
         source,
-    })?;
-    let report = evaluate(sc, &acc.finish());
+    };
+    let ctrl = controller::build(sc, sc.file.simulation.controller)
+        .map_err(|e| run_err(RunError::Scenario(e)))?;
+    let mut acc = MetricsAccumulator::new(metrics_config(sc));
+    let summary = run_controller(sc, ctrl.as_ref(), &mut acc).map_err(run_err)?;
+    let report = claims::judge(sc, ctrl.as_ref(), &acc.finish());
     Ok(StudyRow {
         ts: sc.file.simulation.sample_time,
         holding: report

@@ -326,7 +326,7 @@ fn simulate(sc: &Scenario, keep_trace: bool) -> Result<(Metrics, Option<Trace>),
     let caught = catch_unwind(AssertUnwindSafe(|| {
         let acc = MetricsAccumulator::new(metrics_config(sc));
         if keep_trace {
-            let mut sink = (Trace::new(sc.plant.as_plant().extra_names(), 1), acc);
+            let mut sink = (Trace::new(1), acc);
             run(sc, &mut sink).map(|_| (sink.1.finish(), Some(sink.0)))
         } else {
             let mut acc = acc;
@@ -360,7 +360,8 @@ pub fn run_one(sweep: &Sweep, index: usize, trace_dir: Option<&Path>) -> Result<
             Err(m) => Outcome::Failed(m),
             Ok((m, trace)) => {
                 if let (Some(dir), Some(tr)) = (trace_dir, trace) {
-                    tr.write_csv(&dir.join(format!("run-{index:06}.csv")))?;
+                    tr.write_csv(&dir.join(format!("run-{index:06}.csv")))
+                        .map_err(|e| e.to_string())?;
                 }
                 let report = evaluate(&sc, &m);
                 let holds = sweep
