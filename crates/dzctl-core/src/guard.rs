@@ -226,7 +226,8 @@ pub struct Gap {
     pub dt: [f64; MAX_SEGMENTS],
     /// Input applied over each segment.
     pub u: [f64; MAX_SEGMENTS],
-    /// Segments in use.
+    /// Segments in use. A value above [`MAX_SEGMENTS`] (the fields are public; [`Gap::push`] never
+    /// makes one) is read as [`MAX_SEGMENTS`]: a full gap.
     pub n: usize,
 }
 
@@ -243,12 +244,22 @@ impl Gap {
         if dt.is_nan() || dt <= 0.0 {
             return;
         }
-        if self.n > 0 && (self.u[self.n - 1] == u || self.n == MAX_SEGMENTS) {
-            self.dt[self.n - 1] += dt;
-        } else {
-            self.dt[self.n] = dt;
-            self.u[self.n] = u;
-            self.n += 1;
+        let n = self.n.min(MAX_SEGMENTS);
+        match n.checked_sub(1) {
+            // The same input as the last segment, or no room for another: the last one grows.
+            Some(last) if self.u.get(last) == Some(&u) || n == MAX_SEGMENTS => {
+                if let Some(d) = self.dt.get_mut(last) {
+                    *d += dt;
+                }
+            }
+            // `n < MAX_SEGMENTS` here: slot `n` exists.
+            _ => {
+                if let (Some(d), Some(v)) = (self.dt.get_mut(n), self.u.get_mut(n)) {
+                    *d = dt;
+                    *v = u;
+                    self.n = n + 1;
+                }
+            }
         }
     }
 
@@ -256,7 +267,7 @@ impl Gap {
     #[must_use]
     pub fn total(&self) -> f64 {
         let mut s = 0.0;
-        for d in &self.dt[..self.n] {
+        for d in self.dt.iter().take(self.n) {
             s += d;
         }
         s

@@ -282,13 +282,33 @@ impl Gap {
         if dt <= 0.0 {
             return;
         }
-        if self.n > 0 && (self.u[self.n - 1] == u || self.n == MAX_SEGMENTS) {
-            self.dt[self.n - 1] += dt;
-        } else {
-            self.dt[self.n] = dt;
-            self.u[self.n] = u;
-            self.n += 1;
+        // `n ≤ MAX_SEGMENTS` always (this is the only place that raises it), so both slots below
+        // exist; the `get`s only spare the loop an index that could panic.
+        let n = self.n;
+        match n.checked_sub(1) {
+            // The same input as the last segment, or no room for another: the last one grows.
+            Some(last) if self.u.get(last) == Some(&u) || n == MAX_SEGMENTS => {
+                if let Some(d) = self.dt.get_mut(last) {
+                    *d += dt;
+                }
+            }
+            _ => {
+                if let (Some(d), Some(v)) = (self.dt.get_mut(n), self.u.get_mut(n)) {
+                    *d = dt;
+                    *v = u;
+                    self.n = n + 1;
+                }
+            }
         }
+    }
+
+    /// The segments in use, `(dt, u)` in time order.
+    fn segments(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
+        self.dt
+            .iter()
+            .copied()
+            .zip(self.u.iter().copied())
+            .take(self.n)
     }
 }
 
@@ -476,7 +496,7 @@ impl Controller {
         }
         let mut reanchored = false;
         if let (Some(rate), Some(prev)) = (self.opts.x1_max_rate, self.prev) {
-            let elapsed: f64 = self.gap.dt[..self.gap.n].iter().sum::<f64>() + dt;
+            let elapsed: f64 = self.gap.segments().map(|(d, _)| d).sum::<f64>() + dt;
             let max_change = rate * elapsed;
             if libm::fabs(x1 - prev.x1) > max_change {
                 // Consecutive rejected samples that agree with one another are a new level.
@@ -518,11 +538,11 @@ impl Controller {
             // measurement and known terms interpolated linearly across the whole gap.
             self.gap.push(dt, self.u_applied);
             let gap = self.gap;
-            let total: f64 = gap.dt[..gap.n].iter().sum();
+            let total: f64 = gap.segments().map(|(d, _)| d).sum();
             let mut from = prev;
             let mut elapsed = 0.0;
-            for i in 0..gap.n {
-                elapsed += gap.dt[i];
+            for (i, (seg_dt, seg_u)) in gap.segments().enumerate() {
+                elapsed += seg_dt;
                 let to = if i + 1 == gap.n {
                     cur
                 } else {
@@ -533,7 +553,7 @@ impl Controller {
                         known: prev.known.lerp(&cur.known, w),
                     }
                 };
-                self.advance_substeps(&mut next, &from, &to, gap.dt[i], gap.u[i]);
+                self.advance_substeps(&mut next, &from, &to, seg_dt, seg_u);
                 from = to;
             }
         }
@@ -747,25 +767,19 @@ impl Controller {
         };
         let y0 = five(st);
         let n0 = match self.d0.take() {
-            Some(f) => {
-                let mut n = [0.0; 5];
-                for i in 0..5 {
-                    n[i] = f[i] + lambda[i] * y0[i];
-                }
-                n
-            }
+            Some(f) => plus_lambda_y(&f, &lambda, &y0),
             None => remainder(&p, st, &in0, drive, &lambda),
         };
         let mut stage = *st;
         let mut a = [0.0; 5];
-        for i in 0..5 {
-            a[i] = coeffs[i].decay * y0[i] + coeffs[i].h_phi1 * n0[i];
+        for (((a, c), y0), n0) in a.iter_mut().zip(&coeffs).zip(&y0).zip(&n0) {
+            *a = c.decay * y0 + c.h_phi1 * n0;
         }
         set_five(&mut stage, &a, ref_end);
         let n1 = remainder(&p, &stage, &in1, drive, &lambda);
         let mut y1 = [0.0; 5];
-        for i in 0..5 {
-            y1[i] = a[i] + coeffs[i].h_phi2 * (n1[i] - n0[i]);
+        for ((((y1, a), c), n1), n0) in y1.iter_mut().zip(&a).zip(&coeffs).zip(&n1).zip(&n0) {
+            *y1 = a + c.h_phi2 * (n1 - n0);
         }
         set_five(st, &y1, ref_end);
         // Projection onto θ̂ ≤ θ_max (Options::theta_max): θ̂ only grows under eq. (54), so the
@@ -819,12 +833,13 @@ fn check_guards(o: &Options, init: &InitialState) -> Result<(), ParamError> {
     if let Some(m) = o.theta_max {
         positive("theta_max[0]", m[0])?;
         positive("theta_max[1]", m[1])?;
-        for (i, field) in ["theta_hat[0]", "theta_hat[1]"].into_iter().enumerate() {
-            if init.theta_hat[i] > m[i] {
+        let fields = ["theta_hat[0]", "theta_hat[1]"];
+        for ((field, value), max) in fields.into_iter().zip(init.theta_hat).zip(m) {
+            if value > max {
                 return Err(ParamError {
                     field,
-                    value: init.theta_hat[i],
-                    kind: ParamErrorKind::AboveMaximum { max: m[i] },
+                    value,
+                    kind: ParamErrorKind::AboveMaximum { max },
                 });
             }
         }
@@ -854,9 +869,14 @@ fn set_five(s: &mut LoopState, y: &[f64; 5], reference: ReferenceModel) {
 fn remainder(p: &Params, s: &LoopState, inp: &Inputs, drive: Drive, lambda: &[f64; 5]) -> [f64; 5] {
     let f = five(&s.derivative(p, inp, drive));
     let y = five(s);
+    plus_lambda_y(&f, lambda, &y)
+}
+
+/// `f + λ y`, component by component.
+fn plus_lambda_y(f: &[f64; 5], lambda: &[f64; 5], y: &[f64; 5]) -> [f64; 5] {
     let mut n = [0.0; 5];
-    for i in 0..5 {
-        n[i] = f[i] + lambda[i] * y[i];
+    for (((n, f), l), y) in n.iter_mut().zip(f).zip(lambda).zip(y) {
+        *n = f + l * y;
     }
     n
 }

@@ -139,11 +139,11 @@ pub fn validate_state<const N: usize>(
     names: &[&'static str; N],
     x: &[f64; N],
 ) -> Result<(), ParamError> {
-    for i in 0..N {
-        if !x[i].is_finite() {
+    for (&field, &value) in names.iter().zip(x) {
+        if !value.is_finite() {
             return Err(ParamError {
-                field: names[i],
-                value: x[i],
+                field,
+                value,
                 kind: ParamErrorKind::NotFinite,
             });
         }
@@ -331,14 +331,15 @@ impl<L: Law<N>, const N: usize> Sampled<L, N> {
             let mut from = prev;
             let mut elapsed = 0.0;
             let drive_mode = self.interval_mode;
-            for i in 0..gap.n {
-                elapsed += gap.dt[i];
+            let segments = gap.dt.iter().zip(&gap.u).take(gap.n);
+            for (i, (&seg_dt, &seg_u)) in segments.enumerate() {
+                elapsed += seg_dt;
                 let to = if i + 1 == gap.n {
                     cur
                 } else {
                     prev.lerp(&cur, elapsed / total)
                 };
-                self.advance(&mut next, &from, &to, gap.dt[i], gap.u[i], drive_mode);
+                self.advance(&mut next, &from, &to, seg_dt, seg_u, drive_mode);
                 from = to;
             }
         }
@@ -456,12 +457,12 @@ impl<L: Law<N>, const N: usize> Sampled<L, N> {
             };
             let (k1, _) = L::evaluate(&self.p, x, &a.inputs(), drive);
             let mut y = *x;
-            for i in 0..N {
-                y[i] += hs * k1[i];
+            for (y, k1) in y.iter_mut().zip(&k1) {
+                *y += hs * k1;
             }
             let (k2, _) = L::evaluate(&self.p, &y, &b.inputs(), drive);
-            for i in 0..N {
-                x[i] += 0.5 * hs * (k1[i] + k2[i]);
+            for ((x, k1), k2) in x.iter_mut().zip(&k1).zip(&k2) {
+                *x += 0.5 * hs * (k1 + k2);
             }
             a = b;
         }
