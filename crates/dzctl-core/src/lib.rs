@@ -58,6 +58,13 @@
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
+// This crate is the code that runs in the control loop, on a microcontroller too: an index out of
+// bounds here is a panic inside the loop. Arrays are fixed-size and read by destructuring or
+// iterators; `get` (with its fallback documented) only where an index can be out of range.
+// Denied here rather than in the workspace table (root Cargo.toml), which holds the lints common to
+// every crate: this one is for the core alone, and a crate's `[lints]` cannot add to
+// `workspace = true`. It covers this library only; its tests and benches are crates of their own.
+#![deny(clippy::indexing_slicing)]
 
 pub mod baseline;
 pub mod conditions;
