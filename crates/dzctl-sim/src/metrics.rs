@@ -129,6 +129,8 @@ pub struct MetricsAccumulator {
     /// Where the paper's signals are in a row's own signals; `None` for a controller without
     /// them (its observer and adaptation figures are then NaN).
     paper: Option<PaperIndex>,
+    /// A row had a reference-model output y_d (else the figures of x1 − y_d are NaN).
+    saw_y_d: bool,
 }
 
 /// Indices of the paper's signals in [`Row::own`] (`controller::paper::SIGNAL_NAMES`).
@@ -230,6 +232,7 @@ impl MetricsAccumulator {
             first_closed: true,
             after_fault: false,
             paper: None,
+            saw_y_d: false,
         }
     }
 
@@ -259,6 +262,10 @@ impl MetricsAccumulator {
             m.theta_change = [nan; 2];
             m.theta_final = [nan; 2];
             m.theta_late_change = nan;
+        }
+        if !self.saw_y_d {
+            m.iae_tracking = f64::NAN;
+            m.max_abs_tracking_settled = f64::NAN;
         }
         m
     }
@@ -333,6 +340,7 @@ impl Sink for MetricsAccumulator {
         }
         widen(&mut m.neg_f1a_range, row.neg_f1a);
         let y_d = row.core.y_d.unwrap_or(f64::NAN);
+        self.saw_y_d |= row.core.y_d.is_some();
         let settled = row.closed && row.t >= m.t_settled;
         if settled {
             m.settled_rows += 1;

@@ -105,7 +105,7 @@ fn the_scenario_chooses_its_controller_and_its_columns() {
 fn compare_case2_runs_all_five() {
     let sc = Scenario::from_toml_str(CASE2).unwrap();
     let dir = tmp("case2");
-    let cmp = compare(&sc, &ControllerName::ALL, &dir).unwrap();
+    let cmp = compare(&sc, ControllerName::ALL, &dir).unwrap();
     let names: Vec<&str> = cmp.controllers.iter().map(|c| c.name).collect();
     assert_eq!(names, ["paper", "pid", "adrc", "smc", "dsc"]);
     for f in [
@@ -177,7 +177,7 @@ fn each_baseline_tracks_case2() {
     let sc = Scenario::from_toml_str(CASE2).unwrap();
     let from = sc.t_close() + sc.file.claims.settle_time;
     let mut paper_worst = None;
-    for name in ControllerName::ALL {
+    for &name in ControllerName::ALL {
         let c = build(&sc, name).unwrap();
         let mut tr = Trace::new(1);
         run_controller(&sc, c.as_ref(), &mut tr).unwrap();
@@ -314,7 +314,7 @@ fn noise_inside_the_dead_zones_barely_moves_the_paper_controller() {
     let d0 = tmp("clean");
     let d1 = tmp("noisy");
     let a = compare(&clean, &[ControllerName::Paper], &d0).unwrap();
-    let b = compare(&noisy, &ControllerName::ALL, &d1).unwrap();
+    let b = compare(&noisy, ControllerName::ALL, &d1).unwrap();
     let (p0, p1) = (&a.controllers[0], &b.controllers[0]);
     let iae = |r: &dzctl_sim::compare::ControllerResult| r.window.iae.unwrap();
     let tv = |r: &dzctl_sim::compare::ControllerResult| r.window.u_total_variation.unwrap();

@@ -103,6 +103,7 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
                 json!({
                     "file": r.file.display().to_string(),
                     "name": r.sc.file.name,
+                    "controller": sim.controller,
                     "repeats": r.timing.times().len(),
                     "warmup": a.warmup,
                     "median_s": r.timing.median(),
@@ -130,8 +131,9 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
         return Ok(());
     }
     outln!(
-        "{:<24} {:>11} {:>11} {:>7} {:>9} {:>5} {:>9}",
+        "{:<24} {:<10} {:>11} {:>11} {:>7} {:>9} {:>5} {:>9}",
         "scenario",
+        "controller",
         "median",
         "min",
         "steps",
@@ -142,8 +144,9 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
     for r in &results {
         let s = &r.timing.summary;
         outln!(
-            "{:<24} {:>11} {:>11} {:>7} {:>9} {:>5} {:>9}",
+            "{:<24} {:<10} {:>11} {:>11} {:>7} {:>9} {:>5} {:>9}",
             r.sc.file.name,
+            r.sc.file.simulation.controller.as_str(),
             fmt_time(r.timing.median()),
             fmt_time(r.timing.min()),
             s.stats.steps,

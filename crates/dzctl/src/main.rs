@@ -240,6 +240,13 @@ fn cmd_run(
 fn cmd_check(scenario: PathBuf) -> Result<(), CliError> {
     let sc = load(&scenario)?;
     outln!("{}: valid", scenario.display());
+    let chosen = sc.file.simulation.controller;
+    if chosen != dzctl_sim::controller::ControllerName::Paper {
+        outln!(
+            "controller: {chosen} (simulation.controller); the conditions below are those of the \
+             paper's controller, from [observer] and [controller]"
+        );
+    }
     let report = dzctl_core::condition_report(
         &sc.params,
         sc.file.controller.beta2,

@@ -4,7 +4,7 @@
 use dzctl_core::baseline::adrc::{self, Adrc};
 use serde::{Deserialize, Serialize};
 
-use super::{start_point, table_error, Baseline, SimController};
+use super::{start_point, table_error, Baseline, ControllerTable, SimController, TableGain};
 use crate::scenario::{Scenario, ScenarioError};
 
 /// `[controllers.adrc]`: an extended-state observer with all three poles at `−ω_o` and the
@@ -42,12 +42,14 @@ impl AdrcSpec {
             u_max: sc.params.u_max,
         }
     }
+}
 
+impl ControllerTable for AdrcSpec {
     /// The controller, its observer at rest at the plant's `x1(t0)` with the start input.
     ///
     /// # Errors
     /// An invalid field, named `controllers.adrc.FIELD`.
-    pub fn build(&self, sc: &Scenario) -> Result<Box<dyn SimController>, ScenarioError> {
+    fn build(&self, sc: &Scenario) -> Result<Box<dyn SimController>, ScenarioError> {
         let p = self.params(sc);
         if let Some(b0) = p.b0 {
             if !(b0.is_finite() && b0 != 0.0) {
@@ -68,4 +70,9 @@ impl AdrcSpec {
             .map_err(|e| table_error("adrc", &e, &[]))?;
         Ok(Box::new(c))
     }
+
+    const GAINS: &'static [TableGain<Self>] = &[
+        TableGain::new("omega_o", |s| s.omega_o, |s, v| s.omega_o = v),
+        TableGain::new("omega_c", |s| s.omega_c, |s, v| s.omega_c = v),
+    ];
 }

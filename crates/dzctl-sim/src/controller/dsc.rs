@@ -6,7 +6,7 @@
 use dzctl_core::baseline::dsc::{self, Dsc};
 use serde::{Deserialize, Serialize};
 
-use super::{table_error, Baseline, SimController};
+use super::{table_error, Baseline, ControllerTable, SimController, TableGain};
 use crate::scenario::{Scenario, ScenarioError};
 
 /// `[controllers.dsc]`. The observer gains default to `[observer]`'s (the same observer as the
@@ -65,12 +65,14 @@ impl DscSpec {
             u_max: q.u_max,
         }
     }
+}
 
+impl ControllerTable for DscSpec {
     /// The controller, with the paper controller's initial observer and reference states.
     ///
     /// # Errors
     /// An invalid field, named `controllers.dsc.FIELD`.
-    pub fn build(&self, sc: &Scenario) -> Result<Box<dyn SimController>, ScenarioError> {
+    fn build(&self, sc: &Scenario) -> Result<Box<dyn SimController>, ScenarioError> {
         let p = self.params(sc);
         let i = &sc.init;
         let x0 = [
@@ -92,4 +94,10 @@ impl DscSpec {
             .map_err(|e| table_error("dsc", &e, &[]))?;
         Ok(Box::new(c))
     }
+
+    const GAINS: &'static [TableGain<Self>] = &[
+        TableGain::new("k_c1", |s| s.k_c1, |s, v| s.k_c1 = v),
+        TableGain::new("k_c2", |s| s.k_c2, |s, v| s.k_c2 = v),
+        TableGain::new("tau_2", |s| s.tau_2, |s, v| s.tau_2 = v),
+    ];
 }

@@ -36,53 +36,6 @@ use serde::{Deserialize, Serialize};
 use crate::record::Column;
 use crate::scenario::{Scenario, ScenarioError, StartPolicy};
 
-/// The controllers dzctl has, in the order `--controllers all` runs them.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-#[non_exhaustive]
-pub enum ControllerName {
-    /// The paper's observer-based adaptive controller with dead-zone Lyapunov functions.
-    #[default]
-    Paper,
-    /// PID with anti-windup (`dzctl_core::baseline::pid`).
-    Pid,
-    /// Linear ADRC (`dzctl_core::baseline::adrc`).
-    Adrc,
-    /// Sliding-mode control with a boundary layer (`dzctl_core::baseline::smc`).
-    Smc,
-    /// The paper's design with quadratic Lyapunov functions (`dzctl_core::baseline::dsc`).
-    Dsc,
-}
-
-impl ControllerName {
-    /// Every controller, in report order.
-    pub const ALL: [ControllerName; 5] = [
-        ControllerName::Paper,
-        ControllerName::Pid,
-        ControllerName::Adrc,
-        ControllerName::Smc,
-        ControllerName::Dsc,
-    ];
-
-    /// The name used in files and on the command line.
-    #[must_use]
-    pub fn as_str(self) -> &'static str {
-        match self {
-            ControllerName::Paper => "paper",
-            ControllerName::Pid => "pid",
-            ControllerName::Adrc => "adrc",
-            ControllerName::Smc => "smc",
-            ControllerName::Dsc => "dsc",
-        }
-    }
-
-    /// The controller called `s`, if dzctl has one.
-    #[must_use]
-    pub fn parse(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|c| c.as_str() == s)
-    }
-}
-
 impl std::fmt::Display for ControllerName {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.as_str())
@@ -354,56 +307,6 @@ impl<L: Law<N>, const N: usize> SampledFace for BaselineSampled<L, N> {
     }
 }
 
-/// The baselines' parameter tables of a scenario file: `[controllers.pid]`, `[controllers.adrc]`,
-/// `[controllers.smc]`, `[controllers.dsc]` (docs/scenarios.md). The input limits are those of
-/// `[controller]`.
-#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ControllersSpec {
-    /// PID parameters.
-    pub pid: Option<pid::PidSpec>,
-    /// Linear ADRC parameters.
-    pub adrc: Option<adrc::AdrcSpec>,
-    /// Sliding-mode parameters.
-    pub smc: Option<smc::SmcSpec>,
-    /// Quadratic-Lyapunov DSC parameters.
-    pub dsc: Option<dsc::DscSpec>,
-}
-
-impl ControllersSpec {
-    /// True when no table is given.
-    #[must_use]
-    pub fn is_empty(&self) -> bool {
-        self.pid.is_none() && self.adrc.is_none() && self.smc.is_none() && self.dsc.is_none()
-    }
-
-    /// Checks every table given, by building its controller.
-    ///
-    /// # Errors
-    /// The first invalid field, named `controllers.NAME.FIELD` (the limits as
-    /// `controller.u_min`/`controller.u_max`).
-    pub fn validate(&self, sc: &Scenario) -> Result<(), ScenarioError> {
-        for name in ControllerName::ALL {
-            if name != ControllerName::Paper && self.has(name) {
-                build(sc, name)?;
-            }
-        }
-        Ok(())
-    }
-
-    /// True when the table of `name` is given (always for the paper's controller).
-    #[must_use]
-    pub fn has(&self, name: ControllerName) -> bool {
-        match name {
-            ControllerName::Paper => true,
-            ControllerName::Pid => self.pid.is_some(),
-            ControllerName::Adrc => self.adrc.is_some(),
-            ControllerName::Smc => self.smc.is_some(),
-            ControllerName::Dsc => self.dsc.is_some(),
-        }
-    }
-}
-
 /// The measurement and input at the start: the plant's `x1(t0)`, its known terms, the command
 /// `r(t0)` and the start input ([`start_input`]).
 pub(crate) fn start_point(sc: &Scenario) -> (f64, KnownTerms, f64, f64) {
@@ -457,25 +360,204 @@ pub(crate) fn table_error(table: &str, e: &ParamError, rename: &[(&str, &str)]) 
     }
 }
 
-/// The controller `name` of a scenario, built from its table.
-///
-/// # Errors
-/// The table is missing (`controllers.NAME`), or a field is invalid (named).
-pub fn build(sc: &Scenario, name: ControllerName) -> Result<Box<dyn SimController>, ScenarioError> {
-    let specs = &sc.file.controllers;
-    let missing = || ScenarioError {
-        file: None,
-        field: format!("controllers.{name}"),
-        message: format!(
-            "the scenario has no [controllers.{name}] table: the {name} controller's gains must be \
-             given (docs/scenarios.md)"
-        ),
-    };
-    match name {
-        ControllerName::Paper => Ok(Box::new(paper::PaperController::new(sc))),
-        ControllerName::Pid => specs.pid.as_ref().ok_or_else(missing)?.build(sc),
-        ControllerName::Adrc => specs.adrc.as_ref().ok_or_else(missing)?.build(sc),
-        ControllerName::Smc => specs.smc.as_ref().ok_or_else(missing)?.build(sc),
-        ControllerName::Dsc => specs.dsc.as_ref().ok_or_else(missing)?.build(sc),
+/// A tunable gain of a baseline's table: its key and how to read and write it, and its search
+/// range when not the default (`[v/R, v·R]` on a log scale around the scenario's value `v`).
+pub struct TableGain<T> {
+    /// Its key in the table.
+    pub key: &'static str,
+    /// Reads it.
+    pub get: fn(&T) -> f64,
+    /// Writes it.
+    pub set: fn(&mut T, f64),
+    /// Its range `(lo, hi, scale)` from the table and its starting value; `None` for the
+    /// default.
+    pub range: fn(&T, f64) -> Option<crate::tune::GainRange>,
+}
+
+fn default_range<T>(_: &T, _: f64) -> Option<crate::tune::GainRange> {
+    None
+}
+
+impl<T> TableGain<T> {
+    /// A gain searched over the default range.
+    #[must_use]
+    pub const fn new(key: &'static str, get: fn(&T) -> f64, set: fn(&mut T, f64)) -> Self {
+        Self {
+            key,
+            get,
+            set,
+            range: default_range::<T>,
+        }
     }
+}
+
+/// A baseline's scenario table `[controllers.NAME]`: it validates itself by building its
+/// controller, and names the gains `dzctl tune` searches.
+pub trait ControllerTable: Sized + 'static {
+    /// The controller of this table on `sc` (the limits are `[controller]`'s).
+    ///
+    /// # Errors
+    /// An invalid field, named `controllers.NAME.FIELD`.
+    fn build(&self, sc: &Scenario) -> Result<Box<dyn SimController>, ScenarioError>;
+    /// The gains `dzctl tune` searches, in order.
+    const GAINS: &'static [TableGain<Self>];
+}
+
+/// The registry of controllers: the paper's (its tables are `[observer]` and `[controller]`)
+/// and one line per baseline, `Variant(table_name: Spec)`, the table `[controllers.table_name]`
+/// read into `Spec` ([`ControllerTable`]). The macro makes [`ControllerName`] (file and command
+/// line name: the table name), [`ControllersSpec`] (one optional table per baseline), and the
+/// dispatch of [`build`] and of the tunable gains.
+macro_rules! controllers {
+    ($( $(#[$doc:meta])* $variant:ident($field:ident: $spec:ty), )+) => {
+        /// The controllers dzctl has, in the order `--controllers all` runs them.
+        #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+        #[serde(rename_all = "snake_case")]
+        #[non_exhaustive]
+        pub enum ControllerName {
+            /// The paper's observer-based adaptive controller with dead-zone Lyapunov
+            /// functions.
+            #[default]
+            Paper,
+            $( $(#[$doc])* $variant, )+
+        }
+
+        impl ControllerName {
+            /// Every controller, in report order.
+            pub const ALL: &'static [ControllerName] =
+                &[ControllerName::Paper, $( ControllerName::$variant, )+];
+
+            /// The name used in files and on the command line.
+            #[must_use]
+            pub fn as_str(self) -> &'static str {
+                match self {
+                    ControllerName::Paper => "paper",
+                    $( ControllerName::$variant => stringify!($field), )+
+                }
+            }
+
+            /// The controller called `s`, if dzctl has one.
+            #[must_use]
+            pub fn parse(s: &str) -> Option<Self> {
+                Self::ALL.iter().copied().find(|c| c.as_str() == s)
+            }
+        }
+
+        /// The baselines' parameter tables of a scenario file (`[controllers.NAME]`,
+        /// docs/scenarios.md). The input limits are those of `[controller]`.
+        #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+        #[serde(deny_unknown_fields)]
+        pub struct ControllersSpec {
+            $( $(#[$doc])* pub $field: Option<$spec>, )+
+        }
+
+        impl ControllersSpec {
+            /// True when no table is given.
+            #[must_use]
+            pub fn is_empty(&self) -> bool {
+                true $( && self.$field.is_none() )+
+            }
+
+            /// True when the table of `name` is given (always for the paper's controller).
+            #[must_use]
+            pub fn has(&self, name: ControllerName) -> bool {
+                match name {
+                    ControllerName::Paper => true,
+                    $( ControllerName::$variant => self.$field.is_some(), )+
+                }
+            }
+
+            /// Checks every table given, by building its controller.
+            ///
+            /// # Errors
+            /// The first invalid field, named `controllers.NAME.FIELD` (the limits as
+            /// `controller.u_min`/`controller.u_max`).
+            pub fn validate(&self, sc: &Scenario) -> Result<(), ScenarioError> {
+                $( if let Some(t) = &self.$field { t.build(sc)?; } )+
+                Ok(())
+            }
+
+            /// The keys of the gains `dzctl tune` searches for the baseline `name` (none for
+            /// the paper's controller, whose gains are `[controller]`'s).
+            #[must_use]
+            pub fn gain_keys(name: ControllerName) -> Vec<&'static str> {
+                match name {
+                    ControllerName::Paper => Vec::new(),
+                    $( ControllerName::$variant =>
+                        <$spec as ControllerTable>::GAINS.iter().map(|g| g.key).collect(), )+
+                }
+            }
+
+            /// The value of the gain `key` of `name`'s table and its range when not the
+            /// default; `None` without the table.
+            #[must_use]
+            pub fn gain(
+                &self,
+                name: ControllerName,
+                key: &str,
+            ) -> Option<(f64, Option<crate::tune::GainRange>)> {
+                match name {
+                    ControllerName::Paper => None,
+                    $( ControllerName::$variant => {
+                        let t = self.$field.as_ref()?;
+                        let g = <$spec as ControllerTable>::GAINS.iter().find(|g| g.key == key)?;
+                        let v = (g.get)(t);
+                        Some((v, (g.range)(t, v)))
+                    } )+
+                }
+            }
+
+            /// Sets the gain `key` of `name`'s table; false without the table or the gain.
+            pub fn set_gain(&mut self, name: ControllerName, key: &str, v: f64) -> bool {
+                match name {
+                    ControllerName::Paper => false,
+                    $( ControllerName::$variant => {
+                        let (Some(t), Some(g)) = (
+                            self.$field.as_mut(),
+                            <$spec as ControllerTable>::GAINS.iter().find(|g| g.key == key),
+                        ) else {
+                            return false;
+                        };
+                        (g.set)(t, v);
+                        true
+                    } )+
+                }
+            }
+        }
+
+        /// The controller `name` of a scenario, built from its table.
+        ///
+        /// # Errors
+        /// The table is missing (`controllers.NAME`), or a field is invalid (named).
+        pub fn build(
+            sc: &Scenario,
+            name: ControllerName,
+        ) -> Result<Box<dyn SimController>, ScenarioError> {
+            let specs = &sc.file.controllers;
+            let missing = || ScenarioError {
+                file: None,
+                field: format!("controllers.{name}"),
+                message: format!(
+                    "the scenario has no [controllers.{name}] table: the {name} controller's \
+                     gains must be given (docs/scenarios.md)"
+                ),
+            };
+            match name {
+                ControllerName::Paper => Ok(Box::new(paper::PaperController::new(sc))),
+                $( ControllerName::$variant =>
+                    specs.$field.as_ref().ok_or_else(missing)?.build(sc), )+
+            }
+        }
+    };
+}
+
+controllers! {
+    /// PID with anti-windup (`dzctl_core::baseline::pid`).
+    Pid(pid: pid::PidSpec),
+    /// Linear ADRC (`dzctl_core::baseline::adrc`).
+    Adrc(adrc: adrc::AdrcSpec),
+    /// Sliding-mode control with a boundary layer (`dzctl_core::baseline::smc`).
+    Smc(smc: smc::SmcSpec),
+    /// The paper's design with quadratic Lyapunov functions (`dzctl_core::baseline::dsc`).
+    Dsc(dsc: dsc::DscSpec),
 }

@@ -4,8 +4,9 @@
 use dzctl_core::baseline::pid::{self, AntiWindup, Pid};
 use serde::{Deserialize, Serialize};
 
-use super::{start_point, table_error, Baseline, SimController};
+use super::{start_point, table_error, Baseline, ControllerTable, SimController, TableGain};
 use crate::scenario::{Scenario, ScenarioError};
+use crate::tune::Scale;
 
 /// The anti-windup scheme in files.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -80,12 +81,14 @@ impl PidSpec {
             u_max: sc.params.u_max,
         }
     }
+}
 
+impl ControllerTable for PidSpec {
     /// The controller, at rest at the plant's `x1(t0)` with the start input.
     ///
     /// # Errors
     /// An invalid field, named `controllers.pid.FIELD`.
-    pub fn build(&self, sc: &Scenario) -> Result<Box<dyn SimController>, ScenarioError> {
+    fn build(&self, sc: &Scenario) -> Result<Box<dyn SimController>, ScenarioError> {
         let p = self.params(sc);
         let (y0, _, r0, u0) = start_point(sc);
         let (t_t, aw) = match p.anti_windup {
@@ -101,4 +104,23 @@ impl PidSpec {
             .map_err(|e| table_error("pid", &e, &RENAME))?;
         Ok(Box::new(c))
     }
+
+    const GAINS: &'static [TableGain<Self>] = &[
+        TableGain::new("k_p", |s| s.k_p, |s, v| s.k_p = v),
+        TableGain::new("t_i", |s| s.t_i, |s, v| s.t_i = v),
+        TableGain {
+            key: "t_d",
+            get: |s| s.t_d,
+            set: |s, v| s.t_d = v,
+            // no derivative action to start from: search up to the integral time
+            range: |s, v0| (v0 == 0.0).then(|| (s.t_i / 1000.0, s.t_i, Scale::Log)),
+        },
+        TableGain {
+            key: "b",
+            get: |s| s.b,
+            set: |s, v| s.b = v,
+            // the setpoint weight is a fraction
+            range: |_, _| Some((0.0, 1.0, Scale::Linear)),
+        },
+    ];
 }

@@ -5,7 +5,7 @@
 use dzctl_core::baseline::smc::{self, Smc};
 use serde::{Deserialize, Serialize};
 
-use super::{start_point, table_error, Baseline, SimController};
+use super::{start_point, table_error, Baseline, ControllerTable, SimController, TableGain};
 use crate::scenario::{Scenario, ScenarioError};
 
 /// `[controllers.smc]`: surface `s = ė + λe` on the observer's `(ŷ, v̂)`, law
@@ -49,12 +49,14 @@ impl SmcSpec {
             u_max: sc.params.u_max,
         }
     }
+}
 
+impl ControllerTable for SmcSpec {
     /// The controller, its observer at rest at the plant's `x1(t0)`.
     ///
     /// # Errors
     /// An invalid field, named `controllers.smc.FIELD`.
-    pub fn build(&self, sc: &Scenario) -> Result<Box<dyn SimController>, ScenarioError> {
+    fn build(&self, sc: &Scenario) -> Result<Box<dyn SimController>, ScenarioError> {
         let p = self.params(sc);
         let (y0, _, _, _) = start_point(sc);
         let json = serde_json::json!({
@@ -66,4 +68,11 @@ impl SmcSpec {
             .map_err(|e| table_error("smc", &e, &[]))?;
         Ok(Box::new(c))
     }
+
+    const GAINS: &'static [TableGain<Self>] = &[
+        TableGain::new("lambda", |s| s.lambda, |s, v| s.lambda = v),
+        TableGain::new("k", |s| s.k, |s, v| s.k = v),
+        TableGain::new("phi", |s| s.phi, |s, v| s.phi = v),
+        TableGain::new("omega_o", |s| s.omega_o, |s, v| s.omega_o = v),
+    ];
 }

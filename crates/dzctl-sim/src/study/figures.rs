@@ -229,7 +229,8 @@ fn staircase(t: &[f64], v: &[f64]) -> (Vec<f64>, Vec<f64>) {
 }
 
 /// The figure of `traces-<scenario>.png|svg`: e1, u, x̄1 and x1 − y_d against time for the
-/// continuous reference and every sample time of `ts_list`, each run keeping every row.
+/// continuous reference and every sample time of `ts_list`, each run keeping every row; for a
+/// controller without the paper's signals (a baseline), r − x1 and u.
 ///
 /// # Errors
 /// A refused variant, a failed run, or a trace without a column the panels need.
@@ -261,11 +262,22 @@ pub fn trace_figure(sc: &Scenario, ts_list: &[f64]) -> Result<Figure, StudyError
     };
     let range = (sc.t_close(), sc.file.simulation.horizon);
     let xu = unit_of(units.x1, "x1 unit");
-    let mut pe = Panel::new(
-        "(a) tracking error e1 = x̂1 − y_d",
-        units.time,
-        format!("e1 ({xu})"),
-    );
+    let paper = runs
+        .first()
+        .is_some_and(|(_, tr)| tr.column("x1_hat").is_some());
+    let mut pe = if paper {
+        Panel::new(
+            "(a) tracking error e1 = x̂1 − y_d",
+            units.time,
+            format!("e1 ({xu})"),
+        )
+    } else {
+        Panel::new(
+            "(a) tracking error r − x1",
+            units.time,
+            format!("r − x1 ({xu})"),
+        )
+    };
     let mut pu = Panel::new(
         "(b) applied input u (held between samples)",
         units.time,
@@ -292,13 +304,21 @@ pub fn trace_figure(sc: &Scenario, ts_list: &[f64]) -> Result<Figure, StudyError
                 .collect()
         };
         let t = keep(col(tr, "t")?);
-        let e1 = keep(col(tr, "e1")?);
         let u = keep(col(tr, "u")?);
         let x1 = keep(col(tr, "x1")?);
-        let x1h = keep(col(tr, "x1_hat")?);
-        let yd = keep(col(tr, "y_d")?);
-        let xb: Vec<f64> = x1h.iter().zip(&x1).map(|(a, b)| a - b).collect();
-        let track: Vec<f64> = x1.iter().zip(&yd).map(|(a, b)| a - b).collect();
+        let (e1, xb, track) = if paper {
+            let x1h = keep(col(tr, "x1_hat")?);
+            let yd = keep(col(tr, "y_d")?);
+            (
+                keep(col(tr, "e1")?),
+                x1h.iter().zip(&x1).map(|(a, b)| a - b).collect(),
+                x1.iter().zip(&yd).map(|(a, b)| a - b).collect(),
+            )
+        } else {
+            let r = keep(col(tr, "r")?);
+            let e: Vec<f64> = r.iter().zip(&x1).map(|(a, b)| a - b).collect();
+            (e, Vec::new(), Vec::new())
+        };
         let (ut, uv) = if i == 0 {
             (t.clone(), u)
         } else {
@@ -318,7 +338,7 @@ pub fn trace_figure(sc: &Scenario, ts_list: &[f64]) -> Result<Figure, StudyError
         px.series.push(line("", t.clone(), xb));
         py.series.push(line("", t, track));
     }
-    for p in [&mut pe, &mut px] {
+    for p in [&mut pe, &mut px].into_iter().filter(|_| paper) {
         p.bands.push(Band {
             lo: -eps,
             hi: eps,
@@ -361,12 +381,17 @@ pub fn trace_figure(sc: &Scenario, ts_list: &[f64]) -> Result<Figure, StudyError
     for p in [&mut pe, &mut pu, &mut px, &mut py] {
         p.x_range = Some(range);
     }
+    let panels = if paper {
+        vec![pe, pu, px, py]
+    } else {
+        vec![pe, pu]
+    };
     Ok(Figure {
         title: format!(
             "{}: sampled-data runs against the continuous loop",
             sc.file.name
         ),
-        panels: vec![pe, pu, px, py],
+        panels,
         columns: 2,
     })
 }

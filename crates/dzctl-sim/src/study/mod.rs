@@ -298,7 +298,12 @@ fn measure(sc: &Scenario) -> Result<StudyRow, StudyError> {
             .filter(|c| c.holds)
             .map(|c| c.id.clone())
             .collect(),
-        n_claims: report.claims.len(),
+        // the claims that apply to the scenario's controller (none for a baseline)
+        n_claims: report
+            .claims
+            .iter()
+            .filter(|c| c.status != crate::claims::Status::NotApplicable)
+            .count(),
         faults: summary.faults,
         metrics: report.metrics,
         breaks: Vec::new(),
@@ -330,6 +335,10 @@ pub fn judge(sc: &Scenario, reference: &Metrics, row: &StudyRow) -> Vec<String> 
         ));
     }
     let band = |value: f64, refv: f64| -> bool {
+        if value.is_nan() && refv.is_nan() {
+            // not measured (a controller without the paper's observer): no band to keep
+            return false;
+        }
         if !value.is_finite() {
             return true;
         }

@@ -20,7 +20,10 @@ pub fn fmt_ts(ts: f64) -> String {
 }
 
 fn sci(v: f64) -> String {
-    if v == 0.0 {
+    if v.is_nan() {
+        // not measured (a controller without the paper's observer)
+        "–".into()
+    } else if v == 0.0 {
         "0".into()
     } else {
         format!("{v:.3e}")
@@ -28,6 +31,10 @@ fn sci(v: f64) -> String {
 }
 
 fn claims_cell(reference: &StudyRow, row: &StudyRow) -> String {
+    if row.n_claims == 0 {
+        // a controller without the paper's signals: the claims of Theorems 1–2 do not apply
+        return "not applicable".into();
+    }
     let mut s = format!("{}/{}", row.holding.len(), row.n_claims);
     if row.ts.is_none() {
         return s;
@@ -141,9 +148,12 @@ pub fn to_markdown(studies: &[ScenarioStudy], command: &str) -> String {
             };
             let _ = writeln!(
                 s,
-                "| {ts} | {} | {:.3} | {} | {} | {} | {:.1}% | {} | {:.2} | {} | {breaks} |",
+                "| {ts} | {} | {} | {} | {} | {} | {:.1}% | {} | {:.2} | {} | {breaks} |",
                 sci(m.max_abs_e1_settled),
-                m.max_abs_e1_settled / st.eps,
+                match m.max_abs_e1_settled / st.eps {
+                    v if v.is_nan() => "–".to_string(),
+                    v => format!("{v:.3}"),
+                },
                 sci(m.iae_e1),
                 sci(m.max_abs_tracking_settled),
                 sci(m.max_abs_x1_bar),

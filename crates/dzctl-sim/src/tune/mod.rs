@@ -44,7 +44,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::compare::{measure, CompareError};
-use crate::controller::ControllerName;
+use crate::controller::{ControllerName, ControllersSpec};
 use crate::performance::WindowMetrics;
 use crate::scenario::{Scenario, ScenarioError, ScenarioFile};
 
@@ -111,6 +111,9 @@ pub enum Scale {
     /// `v = lo + z·(hi − lo)`.
     Linear,
 }
+
+/// A gain's search range: `(lo, hi, scale)`.
+pub type GainRange = (f64, f64, Scale);
 
 /// One tunable gain.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -179,178 +182,50 @@ fn above(b: f64) -> f64 {
     b * (1.0 + 1e-9) + f64::MIN_POSITIVE
 }
 
-type Get = fn(&ScenarioFile) -> Option<f64>;
-type Set = fn(&mut ScenarioFile, f64);
+/// The paper controller's gains, in `[controller]`.
+const PAPER_GAINS: [&str; 4] = ["k_c1", "k_c2", "k_f", "tau_t1"];
 
-/// The gains of each controller: table, key, getter, setter.
-fn access(name: ControllerName) -> Vec<(&'static str, &'static str, Get, Set)> {
+/// The table and the keys of the gains of `name`, in search order.
+fn gain_keys(name: ControllerName) -> (String, Vec<&'static str>) {
     match name {
-        ControllerName::Paper => vec![
-            (
-                "controller",
-                "k_c1",
-                |f| Some(f.controller.k_c1),
-                |f, v| f.controller.k_c1 = v,
-            ),
-            (
-                "controller",
-                "k_c2",
-                |f| Some(f.controller.k_c2),
-                |f, v| f.controller.k_c2 = v,
-            ),
-            (
-                "controller",
-                "k_f",
-                |f| Some(f.controller.k_f),
-                |f, v| f.controller.k_f = v,
-            ),
-            (
-                "controller",
-                "tau_t1",
-                |f| Some(f.controller.tau_t1),
-                |f, v| {
-                    f.controller.tau_t1 = v;
-                },
-            ),
-        ],
-        ControllerName::Pid => vec![
-            (
-                "controllers.pid",
-                "k_p",
-                |f| f.controllers.pid.as_ref().map(|s| s.k_p),
-                |f, v| {
-                    if let Some(s) = f.controllers.pid.as_mut() {
-                        s.k_p = v;
-                    }
-                },
-            ),
-            (
-                "controllers.pid",
-                "t_i",
-                |f| f.controllers.pid.as_ref().map(|s| s.t_i),
-                |f, v| {
-                    if let Some(s) = f.controllers.pid.as_mut() {
-                        s.t_i = v;
-                    }
-                },
-            ),
-            (
-                "controllers.pid",
-                "t_d",
-                |f| f.controllers.pid.as_ref().map(|s| s.t_d),
-                |f, v| {
-                    if let Some(s) = f.controllers.pid.as_mut() {
-                        s.t_d = v;
-                    }
-                },
-            ),
-            (
-                "controllers.pid",
-                "b",
-                |f| f.controllers.pid.as_ref().map(|s| s.b),
-                |f, v| {
-                    if let Some(s) = f.controllers.pid.as_mut() {
-                        s.b = v;
-                    }
-                },
-            ),
-        ],
-        ControllerName::Adrc => vec![
-            (
-                "controllers.adrc",
-                "omega_o",
-                |f| f.controllers.adrc.as_ref().map(|s| s.omega_o),
-                |f, v| {
-                    if let Some(s) = f.controllers.adrc.as_mut() {
-                        s.omega_o = v;
-                    }
-                },
-            ),
-            (
-                "controllers.adrc",
-                "omega_c",
-                |f| f.controllers.adrc.as_ref().map(|s| s.omega_c),
-                |f, v| {
-                    if let Some(s) = f.controllers.adrc.as_mut() {
-                        s.omega_c = v;
-                    }
-                },
-            ),
-        ],
-        ControllerName::Smc => vec![
-            (
-                "controllers.smc",
-                "lambda",
-                |f| f.controllers.smc.as_ref().map(|s| s.lambda),
-                |f, v| {
-                    if let Some(s) = f.controllers.smc.as_mut() {
-                        s.lambda = v;
-                    }
-                },
-            ),
-            (
-                "controllers.smc",
-                "k",
-                |f| f.controllers.smc.as_ref().map(|s| s.k),
-                |f, v| {
-                    if let Some(s) = f.controllers.smc.as_mut() {
-                        s.k = v;
-                    }
-                },
-            ),
-            (
-                "controllers.smc",
-                "phi",
-                |f| f.controllers.smc.as_ref().map(|s| s.phi),
-                |f, v| {
-                    if let Some(s) = f.controllers.smc.as_mut() {
-                        s.phi = v;
-                    }
-                },
-            ),
-            (
-                "controllers.smc",
-                "omega_o",
-                |f| f.controllers.smc.as_ref().map(|s| s.omega_o),
-                |f, v| {
-                    if let Some(s) = f.controllers.smc.as_mut() {
-                        s.omega_o = v;
-                    }
-                },
-            ),
-        ],
-        ControllerName::Dsc => vec![
-            (
-                "controllers.dsc",
-                "k_c1",
-                |f| f.controllers.dsc.as_ref().map(|s| s.k_c1),
-                |f, v| {
-                    if let Some(s) = f.controllers.dsc.as_mut() {
-                        s.k_c1 = v;
-                    }
-                },
-            ),
-            (
-                "controllers.dsc",
-                "k_c2",
-                |f| f.controllers.dsc.as_ref().map(|s| s.k_c2),
-                |f, v| {
-                    if let Some(s) = f.controllers.dsc.as_mut() {
-                        s.k_c2 = v;
-                    }
-                },
-            ),
-            (
-                "controllers.dsc",
-                "tau_2",
-                |f| f.controllers.dsc.as_ref().map(|s| s.tau_2),
-                |f, v| {
-                    if let Some(s) = f.controllers.dsc.as_mut() {
-                        s.tau_2 = v;
-                    }
-                },
-            ),
-        ],
+        ControllerName::Paper => ("controller".into(), PAPER_GAINS.to_vec()),
+        _ => (
+            format!("controllers.{name}"),
+            ControllersSpec::gain_keys(name),
+        ),
+    }
+}
+
+/// The gain `key` of `name` in `file` and its range when not the default; `None` without the
+/// table.
+fn gain_of(
+    file: &ScenarioFile,
+    name: ControllerName,
+    key: &str,
+) -> Option<(f64, Option<GainRange>)> {
+    let c = &file.controller;
+    match (name, key) {
+        (ControllerName::Paper, "k_c1") => Some((c.k_c1, None)),
+        (ControllerName::Paper, "k_c2") => Some((c.k_c2, None)),
+        (ControllerName::Paper, "k_f") => Some((c.k_f, None)),
+        (ControllerName::Paper, "tau_t1") => Some((c.tau_t1, None)),
+        (ControllerName::Paper, _) => None,
+        _ => file.controllers.gain(name, key),
+    }
+}
+
+/// Sets the gain `key` of `name` in `file`.
+fn set_gain(file: &mut ScenarioFile, name: ControllerName, key: &str, v: f64) {
+    let c = &mut file.controller;
+    match (name, key) {
+        (ControllerName::Paper, "k_c1") => c.k_c1 = v,
+        (ControllerName::Paper, "k_c2") => c.k_c2 = v,
+        (ControllerName::Paper, "k_f") => c.k_f = v,
+        (ControllerName::Paper, "tau_t1") => c.tau_t1 = v,
+        (ControllerName::Paper, _) => {}
+        _ => {
+            file.controllers.set_gain(name, key, v);
+        }
     }
 }
 
@@ -361,27 +236,24 @@ fn access(name: ControllerName) -> Vec<(&'static str, &'static str, Get, Set)> {
 /// (no relative range around it).
 pub fn search_space(file: &ScenarioFile, name: ControllerName) -> Result<Vec<Gain>, TuneError> {
     let mut out = Vec::new();
-    for (table, key, get, _) in access(name) {
+    let (table, keys) = gain_keys(name);
+    for key in keys {
         let field = format!("{table}.{key}");
-        let v0 = get(file).ok_or_else(|| ScenarioError {
+        let (v0, range) = gain_of(file, name, key).ok_or_else(|| ScenarioError {
             file: None,
-            field: table.to_string(),
+            field: table.clone(),
             message: format!(
                 "the scenario has no [{table}] table: the {name} controller's gains must be given \
                  to start the search from (docs/scenarios.md)"
             ),
         })?;
-        let (lo, hi, scale) = match (name, key) {
-            (ControllerName::Pid, "b") => (0.0, 1.0, Scale::Linear),
-            (ControllerName::Pid, "t_d") if v0 == 0.0 => {
-                let ti = file.controllers.pid.as_ref().map_or(1.0, |s| s.t_i);
-                (ti / 1000.0, ti, Scale::Log)
-            }
-            _ if v0.is_finite() && v0 != 0.0 => {
+        let (lo, hi, scale) = match range {
+            Some(r) => r,
+            None if v0.is_finite() && v0 != 0.0 => {
                 let (a, b) = (v0 / RANGE, v0 * RANGE);
                 (a.min(b), a.max(b), Scale::Log)
             }
-            _ => {
+            None => {
                 return Err(ScenarioError {
                     file: None,
                     field,
@@ -1065,8 +937,8 @@ pub fn tune(
 #[must_use]
 pub fn apply(file: &ScenarioFile, name: ControllerName, gains: &[f64]) -> ScenarioFile {
     let mut f = file.clone();
-    for ((_, _, _, set), v) in access(name).into_iter().zip(gains) {
-        set(&mut f, *v);
+    for (key, v) in gain_keys(name).1.into_iter().zip(gains) {
+        set_gain(&mut f, name, key, *v);
     }
     f
 }
