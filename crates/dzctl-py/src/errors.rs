@@ -1,6 +1,7 @@
 //! The exceptions: one class per kind of failure, each message the CLI's one line.
 
 use dzctl_sim::scenario::ScenarioError as SimScenarioError;
+use dzctl_sim::sweep::SweepError as SimSweepError;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 
@@ -67,9 +68,14 @@ pub fn scenario(py: Python<'_>, e: &SimScenarioError) -> PyErr {
     with_fields(ScenarioError::new_err(e.to_string()), py, e)
 }
 
-/// A rejected sweep.
-pub fn sweep(py: Python<'_>, e: &SimScenarioError) -> PyErr {
-    with_fields(SweepError::new_err(e.to_string()), py, e)
+/// A rejected sweep: its one line, and the file, field and message it names.
+pub fn sweep(py: Python<'_>, e: &SimSweepError) -> PyErr {
+    let err = SweepError::new_err(e.to_string());
+    let v = err.value(py);
+    let _ = v.setattr("file", e.file());
+    let _ = v.setattr("field", e.field());
+    let _ = v.setattr("message", e.message());
+    err
 }
 
 /// A rejected controller parameter; `prefix` names the argument (`params`, `initial`, …).

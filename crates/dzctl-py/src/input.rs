@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use dzctl_sim::scenario::{Scenario, ScenarioError as SimError};
-use dzctl_sim::sweep::Sweep;
+use dzctl_sim::sweep::{Sweep, SweepError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
@@ -125,10 +125,12 @@ pub fn scenario(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
 pub fn sweep(obj: &Bound<'_, PyAny>) -> PyResult<Sweep> {
     let py = obj.py();
     let here = Path::new(".");
-    let res = classify(obj, "sweep").and_then(|src| match src {
-        Source::Path(p) => Sweep::load(&p),
-        Source::Text(t) => Sweep::from_toml_str(&t, here, "sweep"),
-        Source::Tree(v) => Sweep::from_value(v, here, "sweep"),
-    });
+    let res = classify(obj, "sweep")
+        .map_err(SweepError::from)
+        .and_then(|src| match src {
+            Source::Path(p) => Sweep::load(&p),
+            Source::Text(t) => Sweep::from_toml_str(&t, here, "sweep"),
+            Source::Tree(v) => Sweep::from_value(v, here, "sweep"),
+        });
     res.map_err(|e| errors::sweep(py, &e))
 }

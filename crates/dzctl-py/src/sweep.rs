@@ -37,7 +37,7 @@ fn shard_arg(py: Python<'_>, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<
     } else {
         return Err(errors::sweep(
             py,
-            &simsweep::SweepError {
+            &simsweep::SweepError::Spec {
                 file: None,
                 field: "shard".into(),
                 message: "expected \"K/N\" or a tuple (K, N), like (1, 4)".into(),
@@ -45,7 +45,10 @@ fn shard_arg(py: Python<'_>, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<
         ));
     };
     text.parse::<Shard>().map(Some).map_err(|mut e| {
-        e.field = "shard".into();
+        // the argument is `shard` here, not the command line's `--shard`
+        if let simsweep::SweepError::Spec { field, .. } = &mut e {
+            *field = "shard".into();
+        }
         errors::sweep(py, &e)
     })
 }
@@ -73,7 +76,7 @@ pub fn sweep_fn(
     if threads == Some(0) {
         return Err(errors::sweep(
             py,
-            &simsweep::SweepError {
+            &simsweep::SweepError::Spec {
                 file: None,
                 field: "threads".into(),
                 message: "must be at least 1".into(),
@@ -87,7 +90,7 @@ pub fn sweep_fn(
     };
     let records = py
         .detach(|| execute(&sw, &opts, &|| {}))
-        .map_err(errors::run)?;
+        .map_err(|e| errors::run(e.to_string()))?;
     Ok(SweepResult {
         manifest: Manifest::new(&sw, shard),
         records,
@@ -276,7 +279,7 @@ impl SweepResult {
     fn write(&self, py: Python<'_>, out_dir: PathBuf, plots: bool) -> PyResult<Vec<PathBuf>> {
         py.detach(|| write_outputs(&out_dir, &self.manifest, &self.records, plots))
             .map(|(_, files)| files)
-            .map_err(errors::output)
+            .map_err(|e| errors::output(e.to_string()))
     }
 
     fn __len__(&self) -> usize {

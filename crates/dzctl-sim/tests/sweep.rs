@@ -682,7 +682,11 @@ fn streamed_summary_equals_the_in_memory_one_in_bounded_memory() {
     std::fs::create_dir_all(dir.join("order")).unwrap();
     let mut w = OutputWriter::create(&dir.join("order"), &m).unwrap();
     w.push(&recs[1]).unwrap();
-    assert!(w.push(&recs[0]).unwrap_err().contains("index order"));
+    assert!(w
+        .push(&recs[0])
+        .unwrap_err()
+        .to_string()
+        .contains("index order"));
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -76,9 +76,9 @@ fn value_tree_errors_name_the_path() {
         .unwrap()
         .insert("low".into(), toml::Value::String("small".into()));
     let e = Sweep::from_value(v, &scenarios_dir(), "quick").unwrap_err();
-    assert_eq!(e.field, "vary[1].low");
+    assert_eq!(e.field(), "vary[1].low");
     let e = Sweep::from_value(toml::Value::Integer(3), &scenarios_dir(), "quick").unwrap_err();
-    assert!(e.message.contains("table"), "{e}");
+    assert!(e.message().contains("table"), "{e}");
 }
 
 #[test]
@@ -143,5 +143,5 @@ fn in_memory_merge_equals_the_folder_merge_and_the_whole_sweep() {
     // a missing shard is named, as by sweep-merge
     parts.pop();
     let e = merge_outputs(parts).unwrap_err();
-    assert!(e.message.contains("missing shard 2/3"), "{e}");
+    assert!(e.message().contains("missing shard 2/3"), "{e}");
 }

@@ -87,13 +87,13 @@ fn report(sm: &Summary, dir: &Path, files: &[PathBuf]) {
 
 /// Runs a sweep.
 pub fn run(a: SweepArgs) -> Result<(), CliError> {
-    let sw = Sweep::load(&a.sweep).map_err(|e| CliError::Input(e.to_string()))?;
+    let sw = Sweep::load(&a.sweep).map_err(CliError::bad_input)?;
     let shard: Option<Shard> = a
         .shard
         .as_deref()
         .map(str::parse)
         .transpose()
-        .map_err(|e: sweep::SweepError| CliError::Input(e.to_string()))?;
+        .map_err(|e: sweep::SweepError| CliError::bad_input(e))?;
     if a.threads == Some(0) {
         return Err(CliError::Input("--threads: must be at least 1".into()));
     }
@@ -124,12 +124,12 @@ pub fn run(a: SweepArgs) -> Result<(), CliError> {
         trace_dir: a.keep_traces.then_some(traces.as_path()),
     };
     let manifest = Manifest::new(&sw, shard);
-    let mut w = OutputWriter::create(od.path(), &manifest).map_err(CliError::Run)?;
-    execute_into(&sw, &opts, &|| pb.inc(1), &mut |r| w.push(&r)).map_err(CliError::Run)?;
+    let mut w = OutputWriter::create(od.path(), &manifest).map_err(CliError::failed)?;
+    execute_into(&sw, &opts, &|| pb.inc(1), &mut |r| w.push(&r)).map_err(CliError::failed)?;
     pb.finish_and_clear();
     let t_runs = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-    let (sm, files) = w.finish(!a.no_plots).map_err(CliError::Run)?;
+    let (sm, files) = w.finish(!a.no_plots).map_err(CliError::failed)?;
     od.commit(&Provenance {
         command: "sweep".into(),
         args: crate::command_line(),
@@ -154,7 +154,7 @@ pub fn run(a: SweepArgs) -> Result<(), CliError> {
 
 /// Merges shard outputs, streaming the rows (one of each shard in memory at a time).
 pub fn merge(a: MergeArgs) -> Result<(), CliError> {
-    let plan = merge_plan(&a.shards).map_err(|e| CliError::Input(e.to_string()))?;
+    let plan = merge_plan(&a.shards).map_err(CliError::bad_input)?;
     let manifest = plan.manifest().clone();
     let dir = match a.out {
         Some(d) => d,
@@ -182,17 +182,17 @@ pub fn merge(a: MergeArgs) -> Result<(), CliError> {
     }
     let od = OutputDir::begin(&dir)?;
     crate::warn_stale(&od);
-    let mut w = OutputWriter::create(od.path(), &manifest).map_err(CliError::Run)?;
+    let mut w = OutputWriter::create(od.path(), &manifest).map_err(CliError::failed)?;
     let mut rows = 0usize;
     plan.for_each(&mut |r| {
         rows += 1;
         w.push(&r)
     })
     .map_err(|e| match e {
-        MergeFailure::Input(e) => CliError::Input(e.to_string()),
-        MergeFailure::Output(m) => CliError::Run(m),
+        MergeFailure::Input(e) => CliError::bad_input(e),
+        MergeFailure::Output(e) => CliError::failed(e),
     })?;
-    let (sm, files) = w.finish(!a.no_plots).map_err(CliError::Run)?;
+    let (sm, files) = w.finish(!a.no_plots).map_err(CliError::failed)?;
     let mut inputs = Vec::new();
     for s in &a.shards {
         inputs.push(InputFile::read(&s.join("sweep.json"))?);

@@ -32,6 +32,7 @@ use crate::run::run;
 use crate::scenario::Scenario;
 
 mod dist;
+mod error;
 mod path;
 mod spec;
 mod stream;
@@ -39,6 +40,7 @@ mod summary;
 mod table;
 
 pub use dist::{fnv1a, run_seed, standard_normal_mass, stream, Dist, MIN_TRUNCATED_MASS};
+pub use error::{FieldError, SweepError};
 pub use spec::{Draw, Sweep, Vary, MAX_RUNS};
 pub use stream::{Built, SummaryBuilder, DEFAULT_BUDGET};
 pub use summary::{
@@ -50,11 +52,6 @@ pub use table::{
     read_output, read_runs_csv, runs_csv_string, write_outputs, write_runs_csv, LabelledOutput,
     Manifest, MergeFailure, MergePlan, OutputWriter, RunsReader, RunsWriter, OUTPUT_FILES,
 };
-
-/// A rejected sweep file, shard spec or shard folder: where and why, in one line. The same type
-/// as a rejected scenario; its `field` is a sweep field (`runs`, `vary #2 (plant.a_cbi)`,
-/// `--shard`), or empty for a syntax error.
-pub type SweepError = crate::scenario::ScenarioError;
 
 /// Slice `k` of `n` (1-based `k`): the run indices i with `i % n == k − 1`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -88,11 +85,7 @@ impl FromStr for Shard {
     type Err = SweepError;
 
     fn from_str(s: &str) -> Result<Self, SweepError> {
-        let bad = |why: &str| SweepError {
-            file: None,
-            field: "--shard".into(),
-            message: format!("`{s}`: {why}"),
-        };
+        let bad = |why: &str| SweepError::spec("--shard", format!("`{s}`: {why}"));
         let (k, n) = s
             .split_once('/')
             .ok_or_else(|| bad("expected K/N, like 1/4 (K from 1 to N)"))?;
@@ -196,7 +189,9 @@ pub enum Outcome {
         /// Whether each claim held, in [`Sweep::claim_ids`] order.
         holds: Vec<bool>,
     },
-    /// The drawn scenario was invalid, or the run failed; the message says why.
+    /// The drawn scenario was invalid, or the run failed; the message says why. Text, as the
+    /// `error` cell of `runs.csv` holds it (a record read back from a file has no error
+    /// value to carry).
     Failed(String),
 }
 
@@ -255,7 +250,7 @@ pub fn execute(
     sweep: &Sweep,
     opts: &ExecOptions<'_>,
     progress: &(dyn Fn() + Sync),
-) -> Result<Vec<RunRecord>, String> {
+) -> Result<Vec<RunRecord>, SweepError> {
     let mut out = Vec::new();
     execute_into(sweep, opts, progress, &mut |r| {
         out.push(r);
@@ -274,13 +269,13 @@ pub fn execute_into(
     sweep: &Sweep,
     opts: &ExecOptions<'_>,
     progress: &(dyn Fn() + Sync),
-    each: &mut (dyn FnMut(RunRecord) -> Result<(), String> + Send),
-) -> Result<(), String> {
+    each: &mut (dyn FnMut(RunRecord) -> Result<(), SweepError> + Send),
+) -> Result<(), SweepError> {
     let (start, step) = match opts.shard {
         Some(s) => (s.k - 1, s.n),
         None => (0, 1),
     };
-    let mut work = || -> Result<(), String> {
+    let mut work = || -> Result<(), SweepError> {
         let mut next = start;
         while next < sweep.runs {
             let block: Vec<usize> = (next..sweep.runs)
@@ -295,7 +290,7 @@ pub fn execute_into(
                     progress();
                     r
                 })
-                .collect::<Result<Vec<_>, String>>()?;
+                .collect::<Result<Vec<_>, SweepError>>()?;
             for r in recs {
                 each(r)?;
             }
@@ -306,7 +301,7 @@ pub fn execute_into(
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build()
-            .map_err(|e| format!("cannot start {n} threads: {e}"))?
+            .map_err(|source| SweepError::Threads { threads: n, source })?
             .install(work),
         None => work(),
     }
@@ -321,8 +316,12 @@ pub fn count(sweep: &Sweep, shard: Option<Shard>) -> usize {
     }
 }
 
-/// Runs one scenario into a metrics accumulator (and a trace when asked), catching panics.
-fn simulate(sc: &Scenario, keep_trace: bool) -> Result<(Metrics, Option<Trace>), String> {
+/// Runs scenario `index` into a metrics accumulator (and a trace when asked), catching panics.
+fn simulate(
+    sc: &Scenario,
+    index: usize,
+    keep_trace: bool,
+) -> Result<(Metrics, Option<Trace>), SweepError> {
     let caught = catch_unwind(AssertUnwindSafe(|| {
         let acc = MetricsAccumulator::new(metrics_config(sc));
         if keep_trace {
@@ -335,14 +334,17 @@ fn simulate(sc: &Scenario, keep_trace: bool) -> Result<(Metrics, Option<Trace>),
     }));
     match caught {
         Ok(Ok(r)) => Ok(r),
-        Ok(Err(e)) => Err(format!("run failed: {e}")),
+        Ok(Err(source)) => Err(SweepError::Run { index, source }),
         Err(p) => {
             let msg = p
                 .downcast_ref::<&str>()
                 .map(|s| (*s).to_string())
                 .or_else(|| p.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown panic".into());
-            Err(format!("run panicked: {msg}"))
+            Err(SweepError::Panic {
+                index,
+                message: msg,
+            })
         }
     }
 }
@@ -352,15 +354,20 @@ fn simulate(sc: &Scenario, keep_trace: bool) -> Result<(Metrics, Option<Trace>),
 ///
 /// # Errors
 /// Only when the time series of `trace_dir` cannot be written.
-pub fn run_one(sweep: &Sweep, index: usize, trace_dir: Option<&Path>) -> Result<RunRecord, String> {
+pub fn run_one(
+    sweep: &Sweep,
+    index: usize,
+    trace_dir: Option<&Path>,
+) -> Result<RunRecord, SweepError> {
     let draw = sweep.draw(index);
     let outcome = match sweep.scenario(&draw) {
         Err(m) => Outcome::Failed(format!("invalid draw: {m}")),
-        Ok(sc) => match simulate(&sc, trace_dir.is_some()) {
-            Err(m) => Outcome::Failed(m),
+        Ok(sc) => match simulate(&sc, index, trace_dir.is_some()) {
+            Err(e) => Outcome::Failed(e.to_string()),
             Ok((m, trace)) => {
                 if let (Some(dir), Some(tr)) = (trace_dir, trace) {
-                    tr.write_csv(&dir.join(format!("run-{index:06}.csv")))?;
+                    tr.write_csv(&dir.join(format!("run-{index:06}.csv")))
+                        .map_err(|message| SweepError::Trace { index, message })?;
                 }
                 let report = evaluate(&sc, &m);
                 let holds = sweep

@@ -3,7 +3,8 @@
 
 use toml::Value;
 
-use crate::scenario::ScenarioFile;
+use super::FieldError;
+use crate::scenario::{ScenarioError, ScenarioFile};
 
 /// One step of a path.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -23,16 +24,15 @@ pub(crate) struct FieldPath {
     pub segs: Vec<Seg>,
 }
 
-fn not_a_path(path: &str) -> String {
-    format!(
-        "`{path}` is not a field path; write dotted keys with optional 0-based indices, \
-         like `plant.a_cbi` or `observer.theta_hat0[1]`"
-    )
+fn not_a_path(path: &str) -> FieldError {
+    FieldError::NotAPath {
+        path: path.to_string(),
+    }
 }
 
 impl FieldPath {
     /// Parses `a.b[1].c`.
-    pub(crate) fn parse(path: &str) -> Result<Self, String> {
+    pub(crate) fn parse(path: &str) -> Result<Self, FieldError> {
         let mut segs = Vec::new();
         for part in path.split('.') {
             let (key, mut rest) = match part.find('[') {
@@ -89,8 +89,8 @@ pub(crate) enum Lookup<'a> {
     /// The parent table exists, the last key does not (an optional field left out, or an
     /// unknown field).
     MissingLeaf,
-    /// The path cannot be followed; the message says where.
-    Broken(String),
+    /// The path cannot be followed; the error says where.
+    Broken(FieldError),
 }
 
 /// Follows `path` in `root`.
@@ -104,60 +104,49 @@ pub(crate) fn lookup<'a>(root: &'a Value, path: &FieldPath) -> Lookup<'a> {
                 Some(v) => cur = v,
                 None if last => return Lookup::MissingLeaf,
                 None => {
-                    return Lookup::Broken(format!(
-                        "unknown field `{}`: the scenario has no table `{}`",
-                        path.text,
-                        path.prefix(k + 1)
-                    ))
+                    return Lookup::Broken(FieldError::NoTable {
+                        path: path.text.clone(),
+                        table: path.prefix(k + 1),
+                    })
                 }
             },
             (Seg::Index(i), Value::Array(a)) => match a.get(*i) {
                 Some(v) => cur = v,
                 None => {
-                    return Lookup::Broken(format!(
-                        "`{}`: index {i} is out of range (`{}` has {} entries)",
-                        path.text,
-                        path.prefix(k),
-                        a.len()
-                    ))
+                    return Lookup::Broken(FieldError::OutOfRange {
+                        path: path.text.clone(),
+                        index: *i,
+                        array: path.prefix(k),
+                        len: a.len(),
+                    })
                 }
             },
             (Seg::Key(_), v) => {
-                return Lookup::Broken(format!(
-                    "`{}`: `{}` is {} {}, not a table",
-                    path.text,
-                    path.prefix(k),
-                    article(v),
-                    v.type_str()
-                ))
+                return Lookup::Broken(FieldError::WrongKind {
+                    path: path.text.clone(),
+                    at: path.prefix(k),
+                    found: v.type_str(),
+                    expected: "a table",
+                })
             }
             (Seg::Index(_), v) => {
-                return Lookup::Broken(format!(
-                    "`{}`: `{}` is {} {}, not an array",
-                    path.text,
-                    path.prefix(k),
-                    article(v),
-                    v.type_str()
-                ))
+                return Lookup::Broken(FieldError::WrongKind {
+                    path: path.text.clone(),
+                    at: path.prefix(k),
+                    found: v.type_str(),
+                    expected: "an array",
+                })
             }
         }
     }
     Lookup::Found(cur)
 }
 
-fn article(v: &Value) -> &'static str {
-    if matches!(v, Value::Integer(_) | Value::Array(_)) {
-        "an"
-    } else {
-        "a"
-    }
-}
-
 /// Sets `path` in `root` to `value`, inserting the last key when it is missing.
 ///
 /// # Errors
 /// As [`lookup`] for a path that cannot be followed.
-pub(crate) fn set(root: &mut Value, path: &FieldPath, value: Value) -> Result<(), String> {
+pub(crate) fn set(root: &mut Value, path: &FieldPath, value: Value) -> Result<(), FieldError> {
     if let Lookup::Broken(m) = lookup(root, path) {
         return Err(m);
     }
@@ -171,25 +160,25 @@ pub(crate) fn set(root: &mut Value, path: &FieldPath, value: Value) -> Result<()
                     t.insert(key.clone(), value);
                     return Ok(());
                 }
-                t.get_mut(key).ok_or_else(|| path.text.clone())?
+                t.get_mut(key).ok_or_else(|| not_a_path(&path.text))?
             }
             (Seg::Index(i), Value::Array(a)) => {
-                let slot = a.get_mut(*i).ok_or_else(|| path.text.clone())?;
+                let slot = a.get_mut(*i).ok_or_else(|| not_a_path(&path.text))?;
                 if last {
                     *slot = value;
                     return Ok(());
                 }
                 slot
             }
-            _ => return Err(path.text.clone()),
+            _ => return Err(not_a_path(&path.text)),
         };
     }
     Ok(())
 }
 
 /// Deserialises a tree into a scenario file.
-pub(crate) fn to_file(v: Value) -> Result<ScenarioFile, String> {
-    crate::scenario::file_from_value(v).map_err(|e| e.to_string())
+pub(crate) fn to_file(v: Value) -> Result<ScenarioFile, ScenarioError> {
+    crate::scenario::file_from_value(v)
 }
 
 /// Checks that `path` can be set to `sample` in `base`: the path exists, or its last key is an
@@ -199,20 +188,18 @@ pub(crate) fn check(
     path: &FieldPath,
     sample: &Value,
     numeric: bool,
-) -> Result<(), String> {
+) -> Result<(), FieldError> {
     match lookup(base, path) {
         Lookup::Broken(m) => Err(m),
         Lookup::Found(Value::Float(_)) => Ok(()),
-        Lookup::Found(Value::Integer(_)) if numeric => Err(format!(
-            "`{}` is an integer field; only real-valued fields can be varied",
-            path.text
-        )),
-        Lookup::Found(v) if numeric => Err(format!(
-            "`{}` is {} {} (`{v}`), not a number; only numeric fields can be varied",
-            path.text,
-            article(v),
-            v.type_str()
-        )),
+        Lookup::Found(Value::Integer(_)) if numeric => Err(FieldError::Integer {
+            path: path.text.clone(),
+        }),
+        Lookup::Found(v) if numeric => Err(FieldError::NotANumber {
+            path: path.text.clone(),
+            found: v.type_str(),
+            value: v.to_string(),
+        }),
         Lookup::Found(_) => Ok(()),
         Lookup::MissingLeaf => {
             let mut trial = base.clone();
@@ -221,20 +208,23 @@ pub(crate) fn check(
                 Ok(file) => {
                     // A key the schema ignores (e.g. a parameter of a `zero` signal) parses
                     // but is dropped: setting it would silently change nothing.
-                    let back = Value::try_from(&file).map_err(|e| e.to_string())?;
+                    let back = Value::try_from(&file)?;
                     match lookup(&back, path) {
                         Lookup::Found(_) => Ok(()),
-                        _ => Err(format!(
-                            "unknown field `{}`: the scenario does not use it (it is dropped \
-                             when the scenario is read)",
-                            path.text
-                        )),
+                        _ => Err(FieldError::Dropped {
+                            path: path.text.clone(),
+                        }),
                     }
                 }
-                Err(m) if m.contains("unknown field") => {
-                    Err(format!("unknown field `{}`: {m}", path.text))
-                }
-                Err(m) => Err(format!("`{}` cannot be set to {sample}: {m}", path.text)),
+                Err(e) if e.to_string().contains("unknown field") => Err(FieldError::Unknown {
+                    path: path.text.clone(),
+                    source: e,
+                }),
+                Err(e) => Err(FieldError::Rejected {
+                    path: path.text.clone(),
+                    value: sample.to_string(),
+                    source: e,
+                }),
             }
         }
     }

@@ -8,7 +8,7 @@ use toml::Value;
 
 use super::dist::{fnv1a, run_seed, standard_normal_mass, stream, Dist, MIN_TRUNCATED_MASS};
 use super::path::{self, FieldPath};
-use super::SweepError;
+use super::{FieldError, SweepError};
 use crate::claims::evaluate;
 use crate::metrics::Metrics;
 use crate::scenario::Scenario;
@@ -111,23 +111,28 @@ pub struct Draw {
 }
 
 fn err(field: impl Into<String>, message: impl Into<String>) -> SweepError {
-    SweepError {
+    SweepError::spec(field, message)
+}
+
+/// A field path of sweep field `who` that cannot be set.
+fn path_err(who: &str) -> impl FnOnce(FieldError) -> SweepError + '_ {
+    move |source| SweepError::Path {
         file: None,
-        field: field.into(),
-        message: message.into(),
+        field: who.to_string(),
+        source,
     }
 }
 
-/// Parses a TOML syntax or schema error into a one-line message with the line number.
-fn toml_error(text: &str, e: &toml::de::Error) -> SweepError {
-    let loc = e
+/// A TOML syntax or schema error, with the line number of its span.
+fn toml_error(text: &str, e: toml::de::Error) -> SweepError {
+    let line = e
         .span()
-        .map(|s| {
-            let line = text[..s.start.min(text.len())].matches('\n').count() + 1;
-            format!("line {line}: ")
-        })
-        .unwrap_or_default();
-    err("", format!("{loc}{}", e.message().trim_end()))
+        .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+    SweepError::Syntax {
+        file: None,
+        line,
+        source: e,
+    }
 }
 
 fn finite_param(who: &str, name: &str, v: Option<f64>, dist: &str) -> Result<f64, SweepError> {
@@ -308,12 +313,11 @@ impl Sweep {
     /// A [`SweepError`] naming the file, the field and the value.
     pub fn load(path: &Path) -> Result<Self, SweepError> {
         let name = path.display().to_string();
-        let with_file = |mut e: SweepError| {
-            e.file = Some(name.clone());
-            e
-        };
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| with_file(err("", format!("cannot read: {e}"))))?;
+        let with_file = |e: SweepError| e.with_file(&name);
+        let text = std::fs::read_to_string(path).map_err(|source| SweepError::Read {
+            file: name.clone(),
+            source,
+        })?;
         let dir = path.parent().unwrap_or_else(|| Path::new("."));
         let stem = path
             .file_stem()
@@ -330,7 +334,7 @@ impl Sweep {
     /// # Errors
     /// A [`SweepError`] naming the field and the value (without the file).
     pub fn from_toml_str(text: &str, dir: &Path, default_name: &str) -> Result<Self, SweepError> {
-        let raw: RawSweep = toml::from_str(text).map_err(|e| toml_error(text, &e))?;
+        let raw: RawSweep = toml::from_str(text).map_err(|e| toml_error(text, e))?;
         Self::from_raw(raw, dir, default_name)
     }
 
@@ -370,9 +374,10 @@ impl Sweep {
         }
         let runs = raw.runs as usize;
         let base_path = dir.join(&raw.base);
-        let base0 = Scenario::load(&base_path).map_err(|e| err("base", e.to_string()))?;
+        let base0 =
+            Scenario::load(&base_path).map_err(|source| SweepError::Base { file: None, source })?;
         let mut base_value =
-            Value::try_from(&base0.file).map_err(|e| err("base", format!("{e}")))?;
+            Value::try_from(&base0.file).map_err(|e| path_err("base")(FieldError::from(e)))?;
 
         // fixed overrides
         let mut fixed: Vec<(String, Value)> = Vec::new();
@@ -397,7 +402,7 @@ impl Sweep {
         let mut parsed: Vec<(String, FieldPath, Value)> = Vec::new();
         for (p, v) in &fixed {
             let who = set_name(p, raw.output_dt.is_some());
-            let fp = FieldPath::parse(p).map_err(|m| err(&who, m))?;
+            let fp = FieldPath::parse(p).map_err(path_err(&who))?;
             if p == SENSOR_SEED {
                 return Err(err(
                     &who,
@@ -407,33 +412,30 @@ impl Sweep {
             }
             // checked against the base alone, so that an earlier override cannot make this one
             // look wrong
-            path::check(&base_before, &fp, v, false).map_err(|m| err(&who, m))?;
-            path::set(&mut base_value, &fp, v.clone()).map_err(|m| err(&who, m))?;
+            path::check(&base_before, &fp, v, false).map_err(path_err(&who))?;
+            path::set(&mut base_value, &fp, v.clone()).map_err(path_err(&who))?;
             fixed_paths.insert(p.clone());
             parsed.push((p.clone(), fp, v.clone()));
         }
         let blame = |field: &str| blame_set(&base_before, &parsed, field, raw.output_dt.is_some());
-        let base_file = path::to_file(base_value.clone()).map_err(|m| {
-            err(
-                blame(""),
-                format!("the base scenario with the [set] overrides does not parse: {m}"),
-            )
-        })?;
-        let base = Scenario::from_file(base_file).map_err(|e| {
-            err(
-                blame(&e.field),
-                format!(
-                    "the base scenario with the overrides is invalid: {}: {}",
-                    e.field, e.message
-                ),
-            )
-        })?;
+        let base_file =
+            path::to_file(base_value.clone()).map_err(|source| SweepError::OverridesParse {
+                file: None,
+                field: blame(""),
+                source,
+            })?;
+        let base =
+            Scenario::from_file(base_file).map_err(|source| SweepError::OverridesInvalid {
+                file: None,
+                field: blame(&source.field),
+                source,
+            })?;
 
         // varied fields
         let mut vary: Vec<Vary> = Vec::new();
         for (j, r) in raw.vary.iter().enumerate() {
             let who = format!("vary #{} ({})", j + 1, r.field);
-            let fp = FieldPath::parse(&r.field).map_err(|m| err(&who, m))?;
+            let fp = FieldPath::parse(&r.field).map_err(path_err(&who))?;
             if r.field == SENSOR_SEED {
                 return Err(err(
                     &who,
@@ -455,7 +457,7 @@ impl Sweep {
             }
             let dist = build_dist(&who, r)?;
             path::check(&base_value, &fp, &Value::Float(dist.representative()), true)
-                .map_err(|m| err(&who, m))?;
+                .map_err(path_err(&who))?;
             vary.push(Vary {
                 field: r.field.clone(),
                 slot: fnv1a(r.field.as_bytes()),
@@ -552,15 +554,20 @@ impl Sweep {
     /// The validated scenario of a draw.
     ///
     /// # Errors
-    /// The scenario's validation error (e.g. a drawn `plant.a_cbi` with |a_cbi| ≥ 1), as text.
-    pub fn scenario(&self, draw: &Draw) -> Result<Scenario, String> {
+    /// [`SweepError::Draw`] with the scenario's validation error (e.g. a drawn `plant.a_cbi`
+    /// with |a_cbi| ≥ 1).
+    pub fn scenario(&self, draw: &Draw) -> Result<Scenario, SweepError> {
         let mut v = self.base_value.clone();
         for (vary, x) in self.vary.iter().zip(&draw.values) {
-            path::set(&mut v, &vary.path, Value::Float(*x))?;
+            path::set(&mut v, &vary.path, Value::Float(*x)).map_err(path_err(""))?;
         }
-        let mut file = path::to_file(v)?;
+        let invalid = |source: crate::scenario::ScenarioError| SweepError::Draw {
+            index: draw.index,
+            source,
+        };
+        let mut file = path::to_file(v).map_err(invalid)?;
         file.sensor.seed = draw.seed;
-        Scenario::from_file(file).map_err(|e| e.to_string())
+        Scenario::from_file(file).map_err(invalid)
     }
 }
 

@@ -23,7 +23,7 @@ use super::summary::{
     Summary, LEVELS, MAX_FAILURES_LISTED,
 };
 use super::table::Manifest;
-use super::{Outcome, RunRecord};
+use super::{Outcome, RunRecord, SweepError};
 use dzctl_plot::{bin_of, hist_bins, BinnedHistogram, VLine};
 
 /// Values held in memory by a [`SummaryBuilder`] over all its columns (16 MiB of `f64`).
@@ -183,7 +183,7 @@ impl Column {
         }
     }
 
-    fn push(&mut self, v: f64) -> Result<(), String> {
+    fn push(&mut self, v: f64) -> Result<(), SweepError> {
         if !v.is_finite() {
             self.nonfinite += 1;
             return Ok(());
@@ -195,14 +195,17 @@ impl Column {
         Ok(())
     }
 
-    fn spill_buffer(&mut self) -> Result<(), String> {
+    fn spill_buffer(&mut self) -> Result<(), SweepError> {
         let Some(path) = &self.spill_path else {
             return Ok(());
         };
         if self.buf.is_empty() {
             return Ok(());
         }
-        let err = |e: std::io::Error| format!("{}: {e}", path.display());
+        let err = |source| SweepError::Io {
+            path: path.clone(),
+            source,
+        };
         if self.spill.is_none() {
             self.spill = Some(BufWriter::new(File::create(path).map_err(err)?));
         }
@@ -219,7 +222,7 @@ impl Column {
         Ok(())
     }
 
-    fn finish(mut self) -> Result<ColumnResult, String> {
+    fn finish(mut self) -> Result<ColumnResult, SweepError> {
         if self.segments.is_empty() {
             self.buf.sort_by(f64::total_cmp);
             let stats = stats_of_sorted(&self.buf, self.nonfinite);
@@ -235,7 +238,10 @@ impl Column {
         }
         self.spill_buffer()?;
         let path = self.spill_path.clone().unwrap_or_default();
-        let err = |e: std::io::Error| format!("{}: {e}", path.display());
+        let err = |source| SweepError::Io {
+            path: path.clone(),
+            source,
+        };
         if let Some(mut w) = self.spill.take() {
             w.flush().map_err(err)?;
         }
@@ -406,19 +412,21 @@ impl SummaryBuilder {
     /// # Errors
     /// A record whose shape does not match the manifest, or a spill file that cannot be
     /// written.
-    pub fn push(&mut self, r: &RunRecord) -> Result<(), String> {
+    pub fn push(&mut self, r: &RunRecord) -> Result<(), SweepError> {
         if self.runs == 0 {
             if let Some(d) = &self.spill_dir {
-                std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display()))?;
+                std::fs::create_dir_all(d).map_err(|source| SweepError::Io {
+                    path: d.clone(),
+                    source,
+                })?;
             }
         }
         if r.values.len() != self.fields.len() {
-            return Err(format!(
-                "run {}: {} drawn values, the sweep has {} fields",
-                r.index,
-                r.values.len(),
-                self.fields.len()
-            ));
+            return Err(SweepError::Values {
+                index: r.index,
+                got: r.values.len(),
+                fields: self.fields.len(),
+            });
         }
         self.runs += 1;
         for (c, v) in self.fields.iter_mut().zip(&r.values) {
@@ -427,14 +435,13 @@ impl SummaryBuilder {
         match &r.outcome {
             Outcome::Ok { metrics, holds } => {
                 if metrics.len() != self.metrics.len() || holds.len() != self.held.len() {
-                    return Err(format!(
-                        "run {}: {} metrics and {} claims, the sweep has {} and {}",
-                        r.index,
-                        metrics.len(),
-                        holds.len(),
-                        self.metrics.len(),
-                        self.held.len()
-                    ));
+                    return Err(SweepError::Columns {
+                        index: r.index,
+                        metrics: metrics.len(),
+                        claims: holds.len(),
+                        want_metrics: self.metrics.len(),
+                        want_claims: self.held.len(),
+                    });
                 }
                 self.ok += 1;
                 for (c, v) in self.metrics.iter_mut().zip(metrics) {
@@ -466,7 +473,7 @@ impl SummaryBuilder {
     ///
     /// # Errors
     /// A spill file that cannot be read back.
-    pub fn finish(self) -> Result<Built, String> {
+    pub fn finish(self) -> Result<Built, SweepError> {
         let m = &self.manifest;
         let mut histograms = Vec::new();
         let mut metrics = Vec::new();

@@ -98,8 +98,28 @@ fn num(v: f64) -> String {
     }
 }
 
-fn io_err(path: &Path, e: &dyn std::fmt::Display) -> String {
-    format!("{}: {e}", path.display())
+/// An I/O error on `path`.
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SweepError + '_ {
+    move |source| SweepError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// A JSON error writing `path`.
+fn json_err(path: &Path) -> impl FnOnce(serde_json::Error) -> SweepError + '_ {
+    move |source| SweepError::Json {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// A CSV error on the file or output `label`.
+fn csv_err(label: &str) -> impl FnOnce(csv::Error) -> SweepError + '_ {
+    move |source| SweepError::Csv {
+        label: label.to_string(),
+        source,
+    }
 }
 
 /// Writes `runs.csv` row by row, to a file or (with [`RunsWriter::from_writer`]) any writer.
@@ -115,9 +135,9 @@ impl RunsWriter {
     /// Creates `path` and writes the header of manifest `m`.
     ///
     /// # Errors
-    /// I/O errors, as text naming the path.
-    pub fn create(path: &Path, m: &Manifest) -> Result<Self, String> {
-        let f = std::fs::File::create(path).map_err(|e| io_err(path, &e))?;
+    /// [`SweepError::Io`] naming the path.
+    pub fn create(path: &Path, m: &Manifest) -> Result<Self, SweepError> {
+        let f = std::fs::File::create(path).map_err(io_err(path))?;
         RunsWriter::from_writer(std::io::BufWriter::new(f), &path.display().to_string(), m)
     }
 }
@@ -126,11 +146,10 @@ impl<W: std::io::Write> RunsWriter<W> {
     /// Writes the header of manifest `m` to `w`; `label` names it in errors.
     ///
     /// # Errors
-    /// I/O errors, as text naming `label`.
-    pub fn from_writer(w: W, label: &str, m: &Manifest) -> Result<Self, String> {
+    /// [`SweepError::Csv`] naming `label`.
+    pub fn from_writer(w: W, label: &str, m: &Manifest) -> Result<Self, SweepError> {
         let mut w = csv::Writer::from_writer(w);
-        w.write_record(m.columns())
-            .map_err(|e| format!("{label}: {e}"))?;
+        w.write_record(m.columns()).map_err(csv_err(label))?;
         Ok(Self {
             label: label.to_string(),
             w,
@@ -142,8 +161,8 @@ impl<W: std::io::Write> RunsWriter<W> {
     /// Writes one row.
     ///
     /// # Errors
-    /// I/O errors.
-    pub fn push(&mut self, r: &RunRecord) -> Result<(), String> {
+    /// [`SweepError::Csv`] naming the destination.
+    pub fn push(&mut self, r: &RunRecord) -> Result<(), SweepError> {
         let rec = &mut self.rec;
         rec.clear();
         rec.push(r.index.to_string());
@@ -161,35 +180,34 @@ impl<W: std::io::Write> RunsWriter<W> {
                 rec.push(e.replace(['\n', '\r'], " "));
             }
         }
-        self.w
-            .write_record(&*rec)
-            .map_err(|e| format!("{}: {e}", self.label))
+        self.w.write_record(&*rec).map_err(csv_err(&self.label))
     }
 
     /// Flushes the file.
     ///
     /// # Errors
-    /// I/O errors.
-    pub fn finish(self) -> Result<(), String> {
+    /// [`SweepError::Io`] naming the destination.
+    pub fn finish(self) -> Result<(), SweepError> {
         self.into_inner().map(drop)
     }
 
     /// Flushes and returns the writer.
     ///
     /// # Errors
-    /// I/O errors.
-    pub fn into_inner(self) -> Result<W, String> {
+    /// [`SweepError::Io`] naming the destination.
+    pub fn into_inner(self) -> Result<W, SweepError> {
         let label = self.label;
-        self.w
-            .into_inner()
-            .map_err(|e| format!("{label}: {}", e.error()))
+        self.w.into_inner().map_err(|e| SweepError::Io {
+            path: PathBuf::from(label),
+            source: e.into_error(),
+        })
     }
 }
 
 /// `runs.csv` as text, byte for byte what [`write_runs_csv`] writes.
 #[must_use]
 pub fn runs_csv_string(m: &Manifest, records: &[RunRecord]) -> String {
-    let write = || -> Result<Vec<u8>, String> {
+    let write = || -> Result<Vec<u8>, SweepError> {
         let mut w = RunsWriter::from_writer(Vec::new(), "runs.csv", m)?;
         for r in records {
             w.push(r)?;
@@ -209,8 +227,8 @@ pub fn manifest_json_string(m: &Manifest) -> String {
 /// Writes `runs.csv`.
 ///
 /// # Errors
-/// I/O errors, as text naming the path.
-pub fn write_runs_csv(path: &Path, m: &Manifest, records: &[RunRecord]) -> Result<(), String> {
+/// [`SweepError::Io`] or [`SweepError::Csv`] naming the path.
+pub fn write_runs_csv(path: &Path, m: &Manifest, records: &[RunRecord]) -> Result<(), SweepError> {
     let mut w = RunsWriter::create(path, m)?;
     for r in records {
         w.push(r)?;
@@ -236,8 +254,8 @@ impl RunsReader {
     ///
     /// # Errors
     /// I/O errors or a header that does not match, naming the path.
-    pub fn open(path: &Path, m: &Manifest) -> Result<Self, String> {
-        let f = std::fs::File::open(path).map_err(|e| io_err(path, &e))?;
+    pub fn open(path: &Path, m: &Manifest) -> Result<Self, SweepError> {
+        let f = std::fs::File::open(path).map_err(io_err(path))?;
         RunsReader::from_reader(f, &path.display().to_string(), m)
     }
 }
@@ -248,21 +266,20 @@ impl<R: std::io::Read> RunsReader<R> {
     ///
     /// # Errors
     /// I/O errors or a header that does not match, naming `label`.
-    pub fn from_reader(r: R, label: &str, m: &Manifest) -> Result<Self, String> {
+    pub fn from_reader(r: R, label: &str, m: &Manifest) -> Result<Self, SweepError> {
         let mut r = csv::Reader::from_reader(r);
         let header: Vec<String> = r
             .headers()
-            .map_err(|e| format!("{label}: {e}"))?
+            .map_err(csv_err(label))?
             .iter()
             .map(str::to_string)
             .collect();
         let cols = m.columns();
         if header != cols {
-            return Err(format!(
-                "{label}: the header does not match sweep.json (expected {} columns: {})",
-                cols.len(),
-                cols.join(",")
-            ));
+            return Err(SweepError::Header {
+                label: label.to_string(),
+                expected: cols,
+            });
         }
         Ok(Self {
             label: label.to_string(),
@@ -286,11 +303,11 @@ impl<R: std::io::Read> RunsReader<R> {
     ///
     /// # Errors
     /// A malformed row, naming the path, line and column.
-    pub fn next_record(&mut self) -> Result<Option<RunRecord>, String> {
+    pub fn next_record(&mut self) -> Result<Option<RunRecord>, SweepError> {
         let more = self
             .r
             .read_record(&mut self.rec)
-            .map_err(|e| format!("{}: {e}", self.label))?;
+            .map_err(csv_err(&self.label))?;
         if !more {
             return Ok(None);
         }
@@ -298,12 +315,12 @@ impl<R: std::io::Read> RunsReader<R> {
         let (rec, cols, line, path) = (&self.rec, &self.cols, self.line, &self.label);
         let (nf, nm, nc) = (self.nf, self.nm, self.nc);
         let cell = |j: usize| rec.get(j).unwrap_or("");
-        let bad = |j: usize, what: &str| {
-            format!(
-                "{path}: line {line}, column {}: `{}` is not {what}",
-                cols[j],
-                cell(j)
-            )
+        let bad = |j: usize, expected: &'static str| SweepError::Cell {
+            label: path.clone(),
+            line,
+            column: cols[j].clone(),
+            value: cell(j).to_string(),
+            expected,
         };
         let f = |j: usize| cell(j).parse::<f64>().map_err(|_| bad(j, "a number"));
         let index: usize = cell(0).parse().map_err(|_| bad(0, "a run index"))?;
@@ -340,7 +357,7 @@ impl<R: std::io::Read> RunsReader<R> {
 /// # Errors
 /// I/O errors, a header that does not match the manifest, or a malformed cell, naming the
 /// path, line and column.
-pub fn read_runs_csv(path: &Path, m: &Manifest) -> Result<Vec<RunRecord>, String> {
+pub fn read_runs_csv(path: &Path, m: &Manifest) -> Result<Vec<RunRecord>, SweepError> {
     let mut r = RunsReader::open(path, m)?;
     let mut out = Vec::new();
     while let Some(rec) = r.next_record()? {
@@ -364,16 +381,16 @@ impl OutputWriter {
     /// Starts writing into `dir` (which must exist).
     ///
     /// # Errors
-    /// I/O errors, as text naming the path.
-    pub fn create(dir: &Path, m: &Manifest) -> Result<Self, String> {
+    /// [`SweepError::Io`] naming the path.
+    pub fn create(dir: &Path, m: &Manifest) -> Result<Self, SweepError> {
         Self::with_budget(dir, m, DEFAULT_BUDGET)
     }
 
     /// [`OutputWriter::create`] holding at most `budget` summary values in memory.
     ///
     /// # Errors
-    /// I/O errors, as text naming the path.
-    pub fn with_budget(dir: &Path, m: &Manifest, budget: usize) -> Result<Self, String> {
+    /// [`SweepError::Io`] naming the path.
+    pub fn with_budget(dir: &Path, m: &Manifest, budget: usize) -> Result<Self, SweepError> {
         Ok(Self {
             dir: dir.to_path_buf(),
             manifest: m.clone(),
@@ -393,13 +410,12 @@ impl OutputWriter {
     ///
     /// # Errors
     /// An index out of order, or I/O errors.
-    pub fn push(&mut self, r: &RunRecord) -> Result<(), String> {
-        if self.last.is_some_and(|l| r.index <= l) {
-            return Err(format!(
-                "run {} arrives after run {}: records must come in index order",
-                r.index,
-                self.last.unwrap_or(0)
-            ));
+    pub fn push(&mut self, r: &RunRecord) -> Result<(), SweepError> {
+        if let Some(after) = self.last.filter(|&l| r.index <= l) {
+            return Err(SweepError::Order {
+                index: r.index,
+                after,
+            });
         }
         self.last = Some(r.index);
         self.runs.push(r)?;
@@ -409,30 +425,27 @@ impl OutputWriter {
     /// Writes the remaining files; returns the summary and the files written.
     ///
     /// # Errors
-    /// I/O and rendering errors, as text naming the path.
-    pub fn finish(self, plots: bool) -> Result<(Summary, Vec<PathBuf>), String> {
+    /// I/O and rendering errors, naming the path.
+    pub fn finish(self, plots: bool) -> Result<(Summary, Vec<PathBuf>), SweepError> {
         let dir = &self.dir;
         let m = &self.manifest;
         self.runs.finish()?;
         let mut files = vec![dir.join("runs.csv")];
         let p = dir.join("sweep.json");
-        let text = serde_json::to_string_pretty(m).map_err(|e| io_err(&p, &e))?;
-        std::fs::write(&p, text + "\n").map_err(|e| io_err(&p, &e))?;
+        let text = serde_json::to_string_pretty(m).map_err(json_err(&p))?;
+        std::fs::write(&p, text + "\n").map_err(io_err(&p))?;
         files.push(p);
         let built = self.summary.finish()?;
         let sm = built.summary;
         let p = dir.join("summary.json");
-        let text = serde_json::to_string_pretty(&sm).map_err(|e| io_err(&p, &e))?;
-        std::fs::write(&p, text + "\n").map_err(|e| io_err(&p, &e))?;
+        let text = serde_json::to_string_pretty(&sm).map_err(json_err(&p))?;
+        std::fs::write(&p, text + "\n").map_err(io_err(&p))?;
         files.push(p);
         let p = dir.join("summary.md");
-        std::fs::write(&p, to_markdown(&sm)).map_err(|e| io_err(&p, &e))?;
+        std::fs::write(&p, to_markdown(&sm)).map_err(io_err(&p))?;
         files.push(p);
         if plots {
-            files.extend(
-                render_summary_histograms(&sm, &built.histograms, dir)
-                    .map_err(|e| e.to_string())?,
-            );
+            files.extend(render_summary_histograms(&sm, &built.histograms, dir)?);
         }
         Ok((sm, files))
     }
@@ -444,14 +457,14 @@ impl OutputWriter {
 /// Records are written in index order. Returns the paths in `dir`.
 ///
 /// # Errors
-/// I/O and rendering errors, as text naming the path.
+/// I/O and rendering errors, naming the path.
 pub fn write_outputs(
     dir: &Path,
     m: &Manifest,
     records: &[RunRecord],
     plots: bool,
-) -> Result<(Summary, Vec<PathBuf>), String> {
-    let od = OutputDir::begin(dir).map_err(|e| e.to_string())?;
+) -> Result<(Summary, Vec<PathBuf>), SweepError> {
+    let od = OutputDir::begin(dir)?;
     let mut recs: Vec<&RunRecord> = records.iter().collect();
     recs.sort_by_key(|r| r.index);
     let mut w = OutputWriter::create(od.path(), m)?;
@@ -462,8 +475,7 @@ pub fn write_outputs(
     od.commit(&Provenance {
         command: "sweep".into(),
         ..Provenance::default()
-    })
-    .map_err(|e| e.to_string())?;
+    })?;
     let files = files
         .iter()
         .filter_map(|p| p.file_name().map(|n| dir.join(n)))
@@ -475,10 +487,14 @@ fn folder_err(dir: &Path, message: impl Into<String>) -> SweepError {
     label_err(&dir.display().to_string(), message)
 }
 
+/// `e` about the output folder `dir`.
+fn within(dir: &Path, e: SweepError) -> SweepError {
+    e.within(dir.display().to_string())
+}
+
 fn label_err(label: &str, message: impl Into<String>) -> SweepError {
-    SweepError {
-        file: Some(label.to_string()),
-        field: String::new(),
+    SweepError::Shard {
+        label: Some(label.to_string()),
         message: message.into(),
     }
 }
@@ -495,9 +511,10 @@ impl Manifest {
     /// lists of at most 10,000 distinct names, the metrics of this dzctl.
     ///
     /// # Errors
-    /// The field and the value, as `sweep.json: <field>: …`.
-    pub fn validate(&self) -> Result<(), String> {
-        let bad = |field: &str, msg: String| Err(format!("sweep.json: {field}: {msg}"));
+    /// [`SweepError::Manifest`] with the field and the value (`sweep.json: <field>: …`).
+    pub fn validate(&self) -> Result<(), SweepError> {
+        let bad =
+            |field: &'static str, message: String| Err(SweepError::Manifest { field, message });
         if self.runs == 0 || self.runs as u64 > MAX_RUNS {
             return bad("runs", format!("{} is outside 1..={MAX_RUNS}", self.runs));
         }
@@ -552,31 +569,29 @@ impl Manifest {
 pub fn read_manifest(dir: &Path) -> Result<Manifest, SweepError> {
     OutputManifest::verify(dir).map_err(|e| folder_err(dir, e))?;
     let mp = dir.join("sweep.json");
-    let size = std::fs::metadata(&mp).map(|m| m.len()).map_err(|e| {
-        folder_err(
-            dir,
-            format!("cannot read sweep.json ({e}); is this a sweep output folder?"),
-        )
-    })?;
+    let no_manifest = |source| SweepError::NoManifest {
+        folder: dir.to_path_buf(),
+        source,
+    };
+    let size = std::fs::metadata(&mp)
+        .map(|m| m.len())
+        .map_err(no_manifest)?;
     if size > MAX_MANIFEST_BYTES {
         return Err(folder_err(
             dir,
             format!("sweep.json has {size} bytes, at most {MAX_MANIFEST_BYTES}"),
         ));
     }
-    let text = std::fs::read_to_string(&mp).map_err(|e| {
-        folder_err(
-            dir,
-            format!("cannot read sweep.json ({e}); is this a sweep output folder?"),
-        )
-    })?;
+    let text = std::fs::read_to_string(&mp).map_err(no_manifest)?;
     parse_manifest(&dir.display().to_string(), &text)
 }
 
 /// The manifest in `text` (a `sweep.json`), checked: format and [`Manifest::validate`].
 fn parse_manifest(label: &str, text: &str) -> Result<Manifest, SweepError> {
-    let m: Manifest = serde_json::from_str(text)
-        .map_err(|e| label_err(label, format!("sweep.json is malformed: {e}")))?;
+    let m: Manifest = serde_json::from_str(text).map_err(|source| SweepError::ManifestJson {
+        label: label.to_string(),
+        source,
+    })?;
     if m.format != FORMAT {
         return Err(label_err(
             label,
@@ -586,7 +601,7 @@ fn parse_manifest(label: &str, text: &str) -> Result<Manifest, SweepError> {
             ),
         ));
     }
-    m.validate().map_err(|e| label_err(label, e))?;
+    m.validate().map_err(|e| e.within(label))?;
     Ok(m)
 }
 
@@ -613,9 +628,9 @@ pub fn parse_output(
     }
     let m = parse_manifest(label, manifest_json)?;
     let mut r = RunsReader::from_reader(runs_csv.as_bytes(), &format!("{label}/runs.csv"), &m)
-        .map_err(|e| label_err(label, e))?;
+        .map_err(|e| e.within(label))?;
     let mut recs = Vec::new();
-    while let Some(rec) = r.next_record().map_err(|e| label_err(label, e))? {
+    while let Some(rec) = r.next_record().map_err(|e| e.within(label))? {
         if recs.len() >= m.runs {
             return Err(label_err(
                 label,
@@ -633,7 +648,7 @@ pub fn parse_output(
 /// A missing or malformed `sweep.json` or `runs.csv`.
 pub fn read_output(dir: &Path) -> Result<(Manifest, Vec<RunRecord>), SweepError> {
     let m = read_manifest(dir)?;
-    let recs = read_runs_csv(&dir.join("runs.csv"), &m).map_err(|e| folder_err(dir, e))?;
+    let recs = read_runs_csv(&dir.join("runs.csv"), &m).map_err(|e| within(dir, e))?;
     Ok((m, recs))
 }
 
@@ -646,22 +661,15 @@ fn list(v: &[usize], total: usize) -> String {
     }
 }
 
-/// Why streaming a merge stopped.
-#[derive(Debug)]
+/// Why streaming a merge stopped: the shards (an input) or the destination (an output).
+#[derive(Debug, thiserror::Error)]
 pub enum MergeFailure {
     /// A shard folder is invalid (exit code 2).
+    #[error(transparent)]
     Input(SweepError),
     /// The records could not be written (exit code 1).
-    Output(String),
-}
-
-impl std::fmt::Display for MergeFailure {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            MergeFailure::Input(e) => write!(f, "{e}"),
-            MergeFailure::Output(e) => write!(f, "{e}"),
-        }
-    }
+    #[error(transparent)]
+    Output(SweepError),
 }
 
 /// Shard folders checked against each other, ready to be streamed in index order.
@@ -766,9 +774,8 @@ fn check_shards(parts: &[(String, Manifest)]) -> Result<(Manifest, Vec<usize>), 
         } else {
             String::new()
         };
-        return Err(SweepError {
-            file: None,
-            field: String::new(),
+        return Err(SweepError::Shard {
+            label: None,
             message: format!(
                 "incomplete sweep `{}`: missing shard{} {}{more} (run `dzctl sweep <file> \
                  --shard K/N` for each)",
@@ -804,14 +811,14 @@ impl MergePlan {
     /// [`MergeFailure::Output`] for an error of `each`.
     pub fn for_each(
         &self,
-        each: &mut dyn FnMut(RunRecord) -> Result<(), String>,
+        each: &mut dyn FnMut(RunRecord) -> Result<(), SweepError>,
     ) -> Result<(), MergeFailure> {
         let n = self.shards.len();
         let runs = self.manifest.runs;
         let mut readers = Vec::with_capacity(n);
         for (d, m) in &self.shards {
             let r = RunsReader::open(&d.join("runs.csv"), m)
-                .map_err(|e| MergeFailure::Input(folder_err(d, e)))?;
+                .map_err(|e| MergeFailure::Input(within(d, e)))?;
             readers.push(r);
         }
         let shard_name = |k: usize| Shard { k: k + 1, n };
@@ -835,7 +842,7 @@ impl MergePlan {
             let r = &mut readers[k];
             let rec = r
                 .next_record()
-                .map_err(|e| MergeFailure::Input(folder_err(&self.shards[k].0, e)))?;
+                .map_err(|e| MergeFailure::Input(within(&self.shards[k].0, e)))?;
             let Some(rec) = rec else {
                 return Err(missing_from(k, i));
             };
@@ -873,7 +880,7 @@ impl MergePlan {
                         ),
                     )))
                 }
-                Err(e) => return Err(MergeFailure::Input(folder_err(&self.shards[k].0, e))),
+                Err(e) => return Err(MergeFailure::Input(within(&self.shards[k].0, e))),
             }
         }
         Ok(())
@@ -894,7 +901,7 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Manifest, Vec<RunRecord>), SweepError>
     })
     .map_err(|e| match e {
         MergeFailure::Input(e) => e,
-        MergeFailure::Output(m) => folder_err(Path::new("sweep-merge"), m),
+        MergeFailure::Output(e) => e.within("sweep-merge"),
     })?;
     Ok((plan.manifest, all))
 }
