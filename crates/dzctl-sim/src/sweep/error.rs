@@ -261,6 +261,96 @@ pub enum SweepError {
         /// rayon's error.
         source: rayon::ThreadPoolBuildError,
     },
+    /// A record whose number of drawn values does not match the sweep.
+    #[error("run {index}: {got} drawn values, the sweep has {fields} fields")]
+    Values {
+        /// The run index.
+        index: usize,
+        /// Values in the record.
+        got: usize,
+        /// Fields of the sweep.
+        fields: usize,
+    },
+    /// A record whose numbers of metrics and claims do not match the sweep.
+    #[error("run {index}: {metrics} metrics and {claims} claims, the sweep has {want_metrics} and {want_claims}")]
+    Columns {
+        /// The run index.
+        index: usize,
+        /// Metrics in the record.
+        metrics: usize,
+        /// Claims in the record.
+        claims: usize,
+        /// Metrics of the sweep.
+        want_metrics: usize,
+        /// Claims of the sweep.
+        want_claims: usize,
+    },
+    /// Records given to an output out of index order.
+    #[error("run {index} arrives after run {after}: records must come in index order")]
+    Order {
+        /// The record's index.
+        index: usize,
+        /// The index of the record before it.
+        after: usize,
+    },
+    /// `sweep.json` is not valid JSON of the manifest's schema.
+    #[error("{label}: sweep.json is malformed: {source}")]
+    ManifestJson {
+        /// The folder, or the label of an in-memory output.
+        label: String,
+        /// The JSON error.
+        source: serde_json::Error,
+    },
+    /// `sweep.json` is missing from a folder.
+    #[error("{}: cannot read sweep.json ({source}); is this a sweep output folder?", folder.display())]
+    NoManifest {
+        /// The folder.
+        folder: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// Shard outputs that do not fit together, or an output that is not one of a sweep: the
+    /// folder or label when there is one, and what differs or is missing.
+    #[error("{}{message}", In(label))]
+    Shard {
+        /// The shard's folder or label.
+        label: Option<String>,
+        /// What differs or is missing.
+        message: String,
+    },
+    /// A file of an output (`runs.csv`, `sweep.json`, …) that could not be read or written.
+    #[error(transparent)]
+    Table(#[from] TableError),
+    /// A file of a shard output (a folder, or an output in memory) that is malformed: the
+    /// output named first.
+    #[error("{label}: {source}")]
+    Output {
+        /// The folder, or the label of an in-memory output.
+        label: String,
+        /// The error.
+        source: TableError,
+    },
+    /// An output folder could not be prepared or committed.
+    #[error(transparent)]
+    OutDir(#[from] OutDirError),
+    /// The histograms could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] dzctl_plot::PlotError),
+    /// A run's time series could not be written.
+    #[error("{message}")]
+    Trace {
+        /// The run index.
+        index: usize,
+        /// Why (naming the file).
+        message: String,
+    },
+}
+
+/// A file of an output folder that could not be read or written, or that is malformed:
+/// `runs.csv`, `sweep.json`, `summary.json`, `summary.md`, a spill file of the summary.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum TableError {
     /// A file or folder could not be read or written.
     #[error("{}: {source}", path.display())]
     Io {
@@ -311,38 +401,6 @@ pub enum SweepError {
         /// What it should be (`a number`, `a seed`, `0 or 1`, …).
         expected: &'static str,
     },
-    /// A record whose number of drawn values does not match the sweep.
-    #[error("run {index}: {got} drawn values, the sweep has {fields} fields")]
-    Values {
-        /// The run index.
-        index: usize,
-        /// Values in the record.
-        got: usize,
-        /// Fields of the sweep.
-        fields: usize,
-    },
-    /// A record whose numbers of metrics and claims do not match the sweep.
-    #[error("run {index}: {metrics} metrics and {claims} claims, the sweep has {want_metrics} and {want_claims}")]
-    Columns {
-        /// The run index.
-        index: usize,
-        /// Metrics in the record.
-        metrics: usize,
-        /// Claims in the record.
-        claims: usize,
-        /// Metrics of the sweep.
-        want_metrics: usize,
-        /// Claims of the sweep.
-        want_claims: usize,
-    },
-    /// Records given to an output out of index order.
-    #[error("run {index} arrives after run {after}: records must come in index order")]
-    Order {
-        /// The record's index.
-        index: usize,
-        /// The index of the record before it.
-        after: usize,
-    },
     /// A field of `sweep.json` out of its bounds.
     #[error("sweep.json: {field}: {message}")]
     Manifest {
@@ -351,53 +409,39 @@ pub enum SweepError {
         /// What is wrong, with the value.
         message: String,
     },
-    /// `sweep.json` is not valid JSON of the manifest's schema.
-    #[error("{label}: sweep.json is malformed: {source}")]
-    ManifestJson {
-        /// The folder, or the label of an in-memory output.
-        label: String,
-        /// The JSON error.
-        source: serde_json::Error,
-    },
-    /// `sweep.json` is missing from a folder.
-    #[error("{}: cannot read sweep.json ({source}); is this a sweep output folder?", folder.display())]
-    NoManifest {
-        /// The folder.
-        folder: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
-    /// Shard outputs that do not fit together, or an output that is not one of a sweep: the
-    /// folder or label when there is one, and what differs or is missing.
-    #[error("{}{message}", In(label))]
-    Shard {
-        /// The shard's folder or label.
-        label: Option<String>,
-        /// What differs or is missing.
-        message: String,
-    },
-    /// An error about the output (a folder, or a label) named first.
-    #[error("{label}: {source}")]
-    Output {
-        /// The folder, or the label of an in-memory output.
-        label: String,
-        /// The error.
-        source: Box<SweepError>,
-    },
-    /// An output folder could not be prepared or committed.
-    #[error(transparent)]
-    OutDir(#[from] OutDirError),
-    /// The histograms could not be drawn.
-    #[error(transparent)]
-    Plot(#[from] dzctl_plot::PlotError),
-    /// A run's time series could not be written.
-    #[error("{message}")]
-    Trace {
-        /// The run index.
-        index: usize,
-        /// Why (naming the file).
-        message: String,
-    },
+}
+
+impl TableError {
+    /// Whether the file is malformed (rather than unreadable or unwritable).
+    #[must_use]
+    pub fn is_input(&self) -> bool {
+        matches!(
+            self,
+            TableError::Header { .. } | TableError::Cell { .. } | TableError::Manifest { .. }
+        )
+    }
+
+    /// The path or label of the file, if the error names one.
+    #[must_use]
+    pub fn file(&self) -> Option<String> {
+        match self {
+            TableError::Io { path, .. } | TableError::Json { path, .. } => {
+                Some(path.display().to_string())
+            }
+            TableError::Csv { label, .. }
+            | TableError::Header { label, .. }
+            | TableError::Cell { label, .. } => Some(label.clone()),
+            _ => None,
+        }
+    }
+
+    /// The same error in the output `label` (a folder or a label).
+    pub(crate) fn within(self, label: impl Into<String>) -> SweepError {
+        SweepError::Output {
+            label: label.into(),
+            source: self,
+        }
+    }
 }
 
 /// `line N: ` or nothing.
@@ -433,14 +477,6 @@ impl SweepError {
         }
     }
 
-    /// The same error about the output `label` (a folder or a label).
-    pub(crate) fn within(self, label: impl Into<String>) -> Self {
-        SweepError::Output {
-            label: label.into(),
-            source: Box::new(self),
-        }
-    }
-
     /// The same error with the sweep file named, where the variant names one.
     #[must_use]
     pub fn with_file(mut self, name: &str) -> Self {
@@ -468,13 +504,11 @@ impl SweepError {
             | SweepError::Path { .. }
             | SweepError::OverridesParse { .. }
             | SweepError::OverridesInvalid { .. }
-            | SweepError::Header { .. }
-            | SweepError::Cell { .. }
-            | SweepError::Manifest { .. }
             | SweepError::ManifestJson { .. }
             | SweepError::NoManifest { .. }
-            | SweepError::Shard { .. } => true,
-            SweepError::Output { source, .. } => source.is_input(),
+            | SweepError::Shard { .. }
+            | SweepError::Output { .. } => true,
+            SweepError::Table(t) => t.is_input(),
             _ => false,
         }
     }
@@ -491,12 +525,10 @@ impl SweepError {
             | SweepError::OverridesInvalid { file, .. } => file.clone(),
             SweepError::Shard { label, .. } => label.clone(),
             SweepError::Read { file, .. } => Some(file.clone()),
-            SweepError::Output { label, .. }
-            | SweepError::Csv { label, .. }
-            | SweepError::Header { label, .. }
-            | SweepError::Cell { label, .. }
-            | SweepError::ManifestJson { label, .. } => Some(label.clone()),
-            SweepError::Io { path, .. } => Some(path.display().to_string()),
+            SweepError::Output { label, .. } | SweepError::ManifestJson { label, .. } => {
+                Some(label.clone())
+            }
+            SweepError::Table(t) => t.file(),
             SweepError::NoManifest { folder, .. } => Some(folder.display().to_string()),
             _ => None,
         }

@@ -23,7 +23,7 @@ use super::summary::{
     Summary, LEVELS, MAX_FAILURES_LISTED,
 };
 use super::table::Manifest;
-use super::{Outcome, RunRecord, SweepError};
+use super::{Outcome, RunRecord, SweepError, TableError};
 use dzctl_plot::{bin_of, hist_bins, BinnedHistogram, VLine};
 
 /// Values held in memory by a [`SummaryBuilder`] over all its columns (16 MiB of `f64`).
@@ -183,7 +183,7 @@ impl Column {
         }
     }
 
-    fn push(&mut self, v: f64) -> Result<(), SweepError> {
+    fn push(&mut self, v: f64) -> Result<(), TableError> {
         if !v.is_finite() {
             self.nonfinite += 1;
             return Ok(());
@@ -195,14 +195,14 @@ impl Column {
         Ok(())
     }
 
-    fn spill_buffer(&mut self) -> Result<(), SweepError> {
+    fn spill_buffer(&mut self) -> Result<(), TableError> {
         let Some(path) = &self.spill_path else {
             return Ok(());
         };
         if self.buf.is_empty() {
             return Ok(());
         }
-        let err = |source| SweepError::Io {
+        let err = |source| TableError::Io {
             path: path.clone(),
             source,
         };
@@ -222,7 +222,7 @@ impl Column {
         Ok(())
     }
 
-    fn finish(mut self) -> Result<ColumnResult, SweepError> {
+    fn finish(mut self) -> Result<ColumnResult, TableError> {
         if self.segments.is_empty() {
             self.buf.sort_by(f64::total_cmp);
             let stats = stats_of_sorted(&self.buf, self.nonfinite);
@@ -238,7 +238,7 @@ impl Column {
         }
         self.spill_buffer()?;
         let path = self.spill_path.clone().unwrap_or_default();
-        let err = |source| SweepError::Io {
+        let err = |source| TableError::Io {
             path: path.clone(),
             source,
         };
@@ -415,7 +415,7 @@ impl SummaryBuilder {
     pub fn push(&mut self, r: &RunRecord) -> Result<(), SweepError> {
         if self.runs == 0 {
             if let Some(d) = &self.spill_dir {
-                std::fs::create_dir_all(d).map_err(|source| SweepError::Io {
+                std::fs::create_dir_all(d).map_err(|source| TableError::Io {
                     path: d.clone(),
                     source,
                 })?;

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::stream::{SummaryBuilder, DEFAULT_BUDGET};
 use super::summary::{render_summary_histograms, to_markdown, Summary};
-use super::{Outcome, RunRecord, Shard, Sweep, SweepError, MAX_RUNS, METRICS};
+use super::{Outcome, RunRecord, Shard, Sweep, SweepError, TableError, MAX_RUNS, METRICS};
 use crate::outdir::{OutputDir, OutputManifest, Provenance};
 
 /// The files of an output folder (histograms only when plots are written; `manifest.json` is
@@ -99,24 +99,24 @@ fn num(v: f64) -> String {
 }
 
 /// An I/O error on `path`.
-fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SweepError + '_ {
-    move |source| SweepError::Io {
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> TableError + '_ {
+    move |source| TableError::Io {
         path: path.to_path_buf(),
         source,
     }
 }
 
 /// A JSON error writing `path`.
-fn json_err(path: &Path) -> impl FnOnce(serde_json::Error) -> SweepError + '_ {
-    move |source| SweepError::Json {
+fn json_err(path: &Path) -> impl FnOnce(serde_json::Error) -> TableError + '_ {
+    move |source| TableError::Json {
         path: path.to_path_buf(),
         source,
     }
 }
 
 /// A CSV error on the file or output `label`.
-fn csv_err(label: &str) -> impl FnOnce(csv::Error) -> SweepError + '_ {
-    move |source| SweepError::Csv {
+fn csv_err(label: &str) -> impl FnOnce(csv::Error) -> TableError + '_ {
+    move |source| TableError::Csv {
         label: label.to_string(),
         source,
     }
@@ -135,8 +135,8 @@ impl RunsWriter {
     /// Creates `path` and writes the header of manifest `m`.
     ///
     /// # Errors
-    /// [`SweepError::Io`] naming the path.
-    pub fn create(path: &Path, m: &Manifest) -> Result<Self, SweepError> {
+    /// [`TableError::Io`] naming the path.
+    pub fn create(path: &Path, m: &Manifest) -> Result<Self, TableError> {
         let f = std::fs::File::create(path).map_err(io_err(path))?;
         RunsWriter::from_writer(std::io::BufWriter::new(f), &path.display().to_string(), m)
     }
@@ -146,8 +146,8 @@ impl<W: std::io::Write> RunsWriter<W> {
     /// Writes the header of manifest `m` to `w`; `label` names it in errors.
     ///
     /// # Errors
-    /// [`SweepError::Csv`] naming `label`.
-    pub fn from_writer(w: W, label: &str, m: &Manifest) -> Result<Self, SweepError> {
+    /// [`TableError::Csv`] naming `label`.
+    pub fn from_writer(w: W, label: &str, m: &Manifest) -> Result<Self, TableError> {
         let mut w = csv::Writer::from_writer(w);
         w.write_record(m.columns()).map_err(csv_err(label))?;
         Ok(Self {
@@ -161,8 +161,8 @@ impl<W: std::io::Write> RunsWriter<W> {
     /// Writes one row.
     ///
     /// # Errors
-    /// [`SweepError::Csv`] naming the destination.
-    pub fn push(&mut self, r: &RunRecord) -> Result<(), SweepError> {
+    /// [`TableError::Csv`] naming the destination.
+    pub fn push(&mut self, r: &RunRecord) -> Result<(), TableError> {
         let rec = &mut self.rec;
         rec.clear();
         rec.push(r.index.to_string());
@@ -186,18 +186,18 @@ impl<W: std::io::Write> RunsWriter<W> {
     /// Flushes the file.
     ///
     /// # Errors
-    /// [`SweepError::Io`] naming the destination.
-    pub fn finish(self) -> Result<(), SweepError> {
+    /// [`TableError::Io`] naming the destination.
+    pub fn finish(self) -> Result<(), TableError> {
         self.into_inner().map(drop)
     }
 
     /// Flushes and returns the writer.
     ///
     /// # Errors
-    /// [`SweepError::Io`] naming the destination.
-    pub fn into_inner(self) -> Result<W, SweepError> {
+    /// [`TableError::Io`] naming the destination.
+    pub fn into_inner(self) -> Result<W, TableError> {
         let label = self.label;
-        self.w.into_inner().map_err(|e| SweepError::Io {
+        self.w.into_inner().map_err(|e| TableError::Io {
             path: PathBuf::from(label),
             source: e.into_error(),
         })
@@ -207,7 +207,7 @@ impl<W: std::io::Write> RunsWriter<W> {
 /// `runs.csv` as text, byte for byte what [`write_runs_csv`] writes.
 #[must_use]
 pub fn runs_csv_string(m: &Manifest, records: &[RunRecord]) -> String {
-    let write = || -> Result<Vec<u8>, SweepError> {
+    let write = || -> Result<Vec<u8>, TableError> {
         let mut w = RunsWriter::from_writer(Vec::new(), "runs.csv", m)?;
         for r in records {
             w.push(r)?;
@@ -227,8 +227,8 @@ pub fn manifest_json_string(m: &Manifest) -> String {
 /// Writes `runs.csv`.
 ///
 /// # Errors
-/// [`SweepError::Io`] or [`SweepError::Csv`] naming the path.
-pub fn write_runs_csv(path: &Path, m: &Manifest, records: &[RunRecord]) -> Result<(), SweepError> {
+/// [`TableError::Io`] or [`TableError::Csv`] naming the path.
+pub fn write_runs_csv(path: &Path, m: &Manifest, records: &[RunRecord]) -> Result<(), TableError> {
     let mut w = RunsWriter::create(path, m)?;
     for r in records {
         w.push(r)?;
@@ -254,7 +254,7 @@ impl RunsReader {
     ///
     /// # Errors
     /// I/O errors or a header that does not match, naming the path.
-    pub fn open(path: &Path, m: &Manifest) -> Result<Self, SweepError> {
+    pub fn open(path: &Path, m: &Manifest) -> Result<Self, TableError> {
         let f = std::fs::File::open(path).map_err(io_err(path))?;
         RunsReader::from_reader(f, &path.display().to_string(), m)
     }
@@ -266,7 +266,7 @@ impl<R: std::io::Read> RunsReader<R> {
     ///
     /// # Errors
     /// I/O errors or a header that does not match, naming `label`.
-    pub fn from_reader(r: R, label: &str, m: &Manifest) -> Result<Self, SweepError> {
+    pub fn from_reader(r: R, label: &str, m: &Manifest) -> Result<Self, TableError> {
         let mut r = csv::Reader::from_reader(r);
         let header: Vec<String> = r
             .headers()
@@ -276,7 +276,7 @@ impl<R: std::io::Read> RunsReader<R> {
             .collect();
         let cols = m.columns();
         if header != cols {
-            return Err(SweepError::Header {
+            return Err(TableError::Header {
                 label: label.to_string(),
                 expected: cols,
             });
@@ -303,7 +303,7 @@ impl<R: std::io::Read> RunsReader<R> {
     ///
     /// # Errors
     /// A malformed row, naming the path, line and column.
-    pub fn next_record(&mut self) -> Result<Option<RunRecord>, SweepError> {
+    pub fn next_record(&mut self) -> Result<Option<RunRecord>, TableError> {
         let more = self
             .r
             .read_record(&mut self.rec)
@@ -315,7 +315,7 @@ impl<R: std::io::Read> RunsReader<R> {
         let (rec, cols, line, path) = (&self.rec, &self.cols, self.line, &self.label);
         let (nf, nm, nc) = (self.nf, self.nm, self.nc);
         let cell = |j: usize| rec.get(j).unwrap_or("");
-        let bad = |j: usize, expected: &'static str| SweepError::Cell {
+        let bad = |j: usize, expected: &'static str| TableError::Cell {
             label: path.clone(),
             line,
             column: cols[j].clone(),
@@ -357,7 +357,7 @@ impl<R: std::io::Read> RunsReader<R> {
 /// # Errors
 /// I/O errors, a header that does not match the manifest, or a malformed cell, naming the
 /// path, line and column.
-pub fn read_runs_csv(path: &Path, m: &Manifest) -> Result<Vec<RunRecord>, SweepError> {
+pub fn read_runs_csv(path: &Path, m: &Manifest) -> Result<Vec<RunRecord>, TableError> {
     let mut r = RunsReader::open(path, m)?;
     let mut out = Vec::new();
     while let Some(rec) = r.next_record()? {
@@ -381,7 +381,7 @@ impl OutputWriter {
     /// Starts writing into `dir` (which must exist).
     ///
     /// # Errors
-    /// [`SweepError::Io`] naming the path.
+    /// [`TableError::Io`] naming the path.
     pub fn create(dir: &Path, m: &Manifest) -> Result<Self, SweepError> {
         Self::with_budget(dir, m, DEFAULT_BUDGET)
     }
@@ -389,7 +389,7 @@ impl OutputWriter {
     /// [`OutputWriter::create`] holding at most `budget` summary values in memory.
     ///
     /// # Errors
-    /// [`SweepError::Io`] naming the path.
+    /// [`TableError::Io`] naming the path.
     pub fn with_budget(dir: &Path, m: &Manifest, budget: usize) -> Result<Self, SweepError> {
         Ok(Self {
             dir: dir.to_path_buf(),
@@ -488,7 +488,7 @@ fn folder_err(dir: &Path, message: impl Into<String>) -> SweepError {
 }
 
 /// `e` about the output folder `dir`.
-fn within(dir: &Path, e: SweepError) -> SweepError {
+fn within(dir: &Path, e: TableError) -> SweepError {
     e.within(dir.display().to_string())
 }
 
@@ -511,10 +511,10 @@ impl Manifest {
     /// lists of at most 10,000 distinct names, the metrics of this dzctl.
     ///
     /// # Errors
-    /// [`SweepError::Manifest`] with the field and the value (`sweep.json: <field>: …`).
-    pub fn validate(&self) -> Result<(), SweepError> {
+    /// [`TableError::Manifest`] with the field and the value (`sweep.json: <field>: …`).
+    pub fn validate(&self) -> Result<(), TableError> {
         let bad =
-            |field: &'static str, message: String| Err(SweepError::Manifest { field, message });
+            |field: &'static str, message: String| Err(TableError::Manifest { field, message });
         if self.runs == 0 || self.runs as u64 > MAX_RUNS {
             return bad("runs", format!("{} is outside 1..={MAX_RUNS}", self.runs));
         }
@@ -901,7 +901,8 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Manifest, Vec<RunRecord>), SweepError>
     })
     .map_err(|e| match e {
         MergeFailure::Input(e) => e,
-        MergeFailure::Output(e) => e.within("sweep-merge"),
+        // `each` above cannot fail
+        MergeFailure::Output(e) => e,
     })?;
     Ok((plan.manifest, all))
 }
