@@ -6,6 +6,7 @@
 //! `<path>: <what>` for files and folders.
 
 use std::fmt;
+use std::ops::Deref;
 use std::path::PathBuf;
 
 use crate::outdir::OutDirError;
@@ -93,7 +94,7 @@ pub enum FieldError {
         /// The path.
         path: String,
         /// The scenario's rejection.
-        source: ScenarioError,
+        source: Boxed<ScenarioError>,
     },
     /// A value of the wrong type for the field.
     #[error("`{path}` cannot be set to {value}: {source}")]
@@ -103,7 +104,7 @@ pub enum FieldError {
         /// The value tried, as TOML.
         value: String,
         /// The scenario's rejection.
-        source: ScenarioError,
+        source: Boxed<ScenarioError>,
     },
     /// The scenario could not be turned back into a tree.
     #[error("{source}")]
@@ -112,6 +113,38 @@ pub enum FieldError {
         #[from]
         source: toml::ser::Error,
     },
+}
+
+/// A large error kept on the heap (so that a `Result` with it stays small), whose `source()`
+/// in the error holding it is the inner error itself: it derefs to it and, unlike `Box<T>`,
+/// is not an error of its own, so the source can be downcast to `T`.
+#[derive(Debug)]
+pub struct Boxed<T>(Box<T>);
+
+impl<T> Boxed<T> {
+    /// Boxes `e`.
+    pub fn new(e: T) -> Self {
+        Self(Box::new(e))
+    }
+
+    /// The inner error.
+    pub fn into_inner(self) -> T {
+        *self.0
+    }
+}
+
+impl<T> Deref for Boxed<T> {
+    type Target = T;
+
+    fn deref(&self) -> &T {
+        &self.0
+    }
+}
+
+impl<T: fmt::Display> fmt::Display for Boxed<T> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.0.fmt(f)
+    }
 }
 
 /// `a` or `an` before a TOML type name.
@@ -180,8 +213,8 @@ pub enum SweepError {
         file: Option<String>,
         /// The line (1-based), when known.
         line: Option<usize>,
-        /// The parser's error.
-        source: toml::de::Error,
+        /// The parser's error (its own Display adds the offending text on more lines).
+        source: Boxed<toml::de::Error>,
     },
     /// The base scenario (`base = …`) cannot be read or is invalid.
     #[error("{}base: {source}", In(file))]
@@ -189,7 +222,7 @@ pub enum SweepError {
         /// The sweep file, when known.
         file: Option<String>,
         /// The scenario's error (naming the scenario file).
-        source: ScenarioError,
+        source: Boxed<ScenarioError>,
     },
     /// A `[set]` override or a `[[vary]]` entry whose field path cannot be set.
     #[error("{}{}{source}", In(file), Field(field))]
@@ -199,7 +232,7 @@ pub enum SweepError {
         /// The sweep field (`set.plant.a_cbi`, `vary #1 (plant.a_cbi)`; empty for a draw).
         field: String,
         /// Why the path cannot be set.
-        source: FieldError,
+        source: Boxed<FieldError>,
     },
     /// The base scenario with the `[set]` overrides does not parse.
     #[error(
@@ -212,7 +245,7 @@ pub enum SweepError {
         /// The override blamed (`set.<path>`, `output_dt`, or `set`).
         field: String,
         /// The scenario's error.
-        source: ScenarioError,
+        source: Boxed<ScenarioError>,
     },
     /// The base scenario with the `[set]` overrides is invalid.
     #[error(
@@ -227,7 +260,7 @@ pub enum SweepError {
         /// The override blamed (`set.<path>`, `output_dt`, or `set`).
         field: String,
         /// The scenario's error.
-        source: ScenarioError,
+        source: Boxed<ScenarioError>,
     },
     /// The scenario of a draw is invalid (e.g. a drawn |a_cbi| ≥ 1).
     #[error("{source}")]
@@ -235,7 +268,7 @@ pub enum SweepError {
         /// The run index.
         index: usize,
         /// The scenario's error.
-        source: ScenarioError,
+        source: Boxed<ScenarioError>,
     },
     /// A run failed.
     #[error("run failed: {source}")]

@@ -40,7 +40,7 @@ mod summary;
 mod table;
 
 pub use dist::{fnv1a, run_seed, standard_normal_mass, stream, Dist, MIN_TRUNCATED_MASS};
-pub use error::{FieldError, SweepError, TableError};
+pub use error::{Boxed, FieldError, SweepError, TableError};
 pub use spec::{Draw, Sweep, Vary, MAX_RUNS};
 pub use stream::{Built, SummaryBuilder, DEFAULT_BUDGET};
 pub use summary::{

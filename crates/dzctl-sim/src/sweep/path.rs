@@ -3,7 +3,7 @@
 
 use toml::Value;
 
-use super::FieldError;
+use super::{Boxed, FieldError};
 use crate::scenario::{ScenarioError, ScenarioFile};
 
 /// One step of a path.
@@ -218,12 +218,12 @@ pub(crate) fn check(
                 }
                 Err(e) if e.to_string().contains("unknown field") => Err(FieldError::Unknown {
                     path: path.text.clone(),
-                    source: e,
+                    source: Boxed::new(e),
                 }),
                 Err(e) => Err(FieldError::Rejected {
                     path: path.text.clone(),
                     value: sample.to_string(),
-                    source: e,
+                    source: Boxed::new(e),
                 }),
             }
         }

@@ -8,7 +8,7 @@ use toml::Value;
 
 use super::dist::{fnv1a, run_seed, standard_normal_mass, stream, Dist, MIN_TRUNCATED_MASS};
 use super::path::{self, FieldPath};
-use super::{FieldError, SweepError};
+use super::{Boxed, FieldError, SweepError};
 use crate::claims::evaluate;
 use crate::metrics::Metrics;
 use crate::scenario::Scenario;
@@ -119,7 +119,7 @@ fn path_err(who: &str) -> impl FnOnce(FieldError) -> SweepError + '_ {
     move |source| SweepError::Path {
         file: None,
         field: who.to_string(),
-        source,
+        source: Boxed::new(source),
     }
 }
 
@@ -131,7 +131,7 @@ fn toml_error(text: &str, e: toml::de::Error) -> SweepError {
     SweepError::Syntax {
         file: None,
         line,
-        source: e,
+        source: Boxed::new(e),
     }
 }
 
@@ -374,8 +374,10 @@ impl Sweep {
         }
         let runs = raw.runs as usize;
         let base_path = dir.join(&raw.base);
-        let base0 =
-            Scenario::load(&base_path).map_err(|source| SweepError::Base { file: None, source })?;
+        let base0 = Scenario::load(&base_path).map_err(|source| SweepError::Base {
+            file: None,
+            source: Boxed::new(source),
+        })?;
         let mut base_value =
             Value::try_from(&base0.file).map_err(|e| path_err("base")(FieldError::from(e)))?;
 
@@ -422,13 +424,13 @@ impl Sweep {
             path::to_file(base_value.clone()).map_err(|source| SweepError::OverridesParse {
                 file: None,
                 field: blame(""),
-                source,
+                source: Boxed::new(source),
             })?;
         let base =
             Scenario::from_file(base_file).map_err(|source| SweepError::OverridesInvalid {
                 file: None,
                 field: blame(&source.field),
-                source,
+                source: Boxed::new(source),
             })?;
 
         // varied fields
@@ -563,7 +565,7 @@ impl Sweep {
         }
         let invalid = |source: crate::scenario::ScenarioError| SweepError::Draw {
             index: draw.index,
-            source,
+            source: Boxed::new(source),
         };
         let mut file = path::to_file(v).map_err(invalid)?;
         file.sensor.seed = draw.seed;
