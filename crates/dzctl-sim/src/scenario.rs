@@ -298,7 +298,7 @@ impl Default for ClaimsSpec {
     }
 }
 
-/// A rejected input file (a scenario, or a sweep: see `sweep::SweepError`): which field and why.
+/// A rejected scenario file: which field and why. (A rejected sweep is a `sweep::SweepError`.)
 #[derive(Clone, Debug, PartialEq)]
 pub struct ScenarioError {
     /// The file, when known.

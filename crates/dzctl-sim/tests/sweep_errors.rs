@@ -10,8 +10,9 @@ use std::path::{Path, PathBuf};
 
 use dzctl_sim::scenario::ScenarioError;
 use dzctl_sim::sweep::{
-    manifest_json_string, parse_output, read_output, read_runs_csv, runs_csv_string, FieldError,
-    Manifest, Outcome, RunRecord, RunsReader, Shard, Sweep, SweepError, TableError, METRICS,
+    manifest_json_string, merge_outputs, parse_output, read_output, read_runs_csv, runs_csv_string,
+    FieldError, Manifest, Outcome, RunRecord, RunsReader, Shard, Sweep, SweepError, TableError,
+    METRICS,
 };
 
 fn scenarios_dir() -> PathBuf {
@@ -322,5 +323,42 @@ fn folder_errors_name_the_folder_and_keep_the_inner_error() {
             .is_some(),
         "{e:?}"
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn file_field_and_message_split_the_line_as_python_shows_them() {
+    let sw = quick();
+    // one shard of two, alone: the missing shard, named without a folder
+    let m = Manifest::new(&sw, Some(Shard { k: 1, n: 2 }));
+    let recs: Vec<RunRecord> = (0..sw.runs)
+        .step_by(2)
+        .map(|i| RunRecord {
+            index: i,
+            seed: i as u64,
+            values: vec![1.0],
+            outcome: Outcome::Failed("x".into()),
+        })
+        .collect();
+    let e = merge_outputs(vec![("a".into(), (m.clone(), recs))]).unwrap_err();
+    assert!(e.is_input());
+    assert_eq!((e.file(), e.field()), (None, String::new()));
+    assert_eq!(e.message(), e.to_string());
+    assert!(e.message().contains("missing shard 2/2"), "{e}");
+    // an error inside an output: the output is the file, the rest is the message
+    let e = parse_output("task 9", &manifest_json_string(&m), "index\n").unwrap_err();
+    let inner = e.source().map(ToString::to_string).unwrap();
+    assert_eq!(e.file().as_deref(), Some("task 9"));
+    assert_eq!(e.message(), inner);
+    assert_eq!(e.to_string(), format!("task 9: {inner}"));
+    // a sweep field: file, field and message as the one line joins them
+    let dir = temp_dir("split");
+    let p = dir.join("s.toml");
+    std::fs::write(&p, QUICK.replace("runs = 8", "runs = 0")).unwrap();
+    let e = Sweep::load(&p).unwrap_err();
+    let file = p.display().to_string();
+    assert_eq!(e.file().as_deref(), Some(file.as_str()));
+    assert_eq!(e.field(), "runs");
+    assert_eq!(e.to_string(), format!("{file}: runs: {}", e.message()));
     let _ = std::fs::remove_dir_all(&dir);
 }
