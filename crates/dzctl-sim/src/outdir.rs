@@ -72,12 +72,12 @@ impl fmt::Display for OutDirError {
             OutDirError::Locked { path, holder } => write!(
                 f,
                 "{}: another dzctl is writing this folder ({holder}); wait for it or choose \
-                 another --out",
+                 another output folder",
                 path.display()
             ),
             OutDirError::NotAnOutput { path, why } => write!(
                 f,
-                "{}: {why}; it is not replaced (choose another --out, or empty it)",
+                "{}: {why}; it is not replaced (choose another output folder, or empty it)",
                 path.display()
             ),
             OutDirError::Io { path, error } => write!(f, "{}: {error}", path.display()),

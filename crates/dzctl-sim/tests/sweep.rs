@@ -425,7 +425,7 @@ fn invalid_sweep_files_name_the_field_and_the_value() {
         ("1/x", "N is not a whole number"),
     ] {
         let e = spec.parse::<Shard>().unwrap_err().to_string();
-        assert!(e.starts_with("--shard: "), "{e}");
+        assert!(e.starts_with("shard: "), "{e}");
         assert!(e.contains(spec) && e.contains(needle), "{spec}: {e}");
     }
     assert_eq!("2/3".parse::<Shard>().unwrap(), Shard { k: 2, n: 3 });
@@ -682,7 +682,11 @@ fn streamed_summary_equals_the_in_memory_one_in_bounded_memory() {
     std::fs::create_dir_all(dir.join("order")).unwrap();
     let mut w = OutputWriter::create(&dir.join("order"), &m).unwrap();
     w.push(&recs[1]).unwrap();
-    assert!(w.push(&recs[0]).unwrap_err().contains("index order"));
+    assert!(w
+        .push(&recs[0])
+        .unwrap_err()
+        .to_string()
+        .contains("index order"));
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -121,23 +121,17 @@ fn bad_arguments_are_named() {
     let sc = msd();
     let e = tune(&sc, &opts(ControllerName::Pid, 4, 1), &|_, _| {}).unwrap_err();
     assert!(
-        matches!(
-            e,
-            TuneError::Argument {
-                arg: "--budget",
-                ..
-            }
-        ),
+        matches!(e, TuneError::Argument { arg: "budget", .. }),
         "{e}"
     );
-    assert!(e.to_string().contains("--budget: 4"), "{e}");
+    assert!(e.to_string().contains("budget: 4"), "{e}");
     let mut o = opts(ControllerName::Adrc, 10, 1);
     o.within_conditions = true;
     let e = tune(&sc, &o, &|_, _| {}).unwrap_err();
-    assert!(e.to_string().starts_with("--within-conditions"), "{e}");
+    assert!(e.to_string().starts_with("within_conditions"), "{e}");
     let e = CostPreset::parse("mse").unwrap_err();
     assert!(
-        e.to_string().contains("--cost") && e.to_string().contains("mse"),
+        e.to_string().contains("cost") && e.to_string().contains("mse"),
         "{e}"
     );
     // A baseline without its table.

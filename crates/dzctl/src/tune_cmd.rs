@@ -46,7 +46,10 @@ pub struct TuneArgs {
 
 fn arg_error(e: TuneError, source: &str) -> CliError {
     match e {
-        TuneError::Argument { .. } => CliError::Input(e.to_string()),
+        // the library names the option; here it is the flag
+        TuneError::Argument { arg, message } => {
+            CliError::Input(format!("--{}: {message}", arg.replace('_', "-")))
+        }
         TuneError::Scenario(mut s) => {
             s.file = Some(source.to_string());
             CliError::Input(s.to_string())

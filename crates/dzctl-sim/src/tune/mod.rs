@@ -68,7 +68,8 @@ pub enum TuneError {
     /// A bad argument (budget, controller, cost): exit 2 in the command line.
     #[error("{arg}: {message}")]
     Argument {
-        /// The argument, e.g. `--budget`.
+        /// The option, as [`TuneOptions`] names it (e.g. `budget`; the command line's
+        /// `--budget`).
         arg: &'static str,
         /// What is wrong with it.
         message: String,
@@ -312,7 +313,7 @@ impl CostPreset {
             "iae" => Ok(CostPreset::Iae),
             "itae" => Ok(CostPreset::Itae),
             _ => Err(TuneError::Argument {
-                arg: "--cost",
+                arg: "cost",
                 message: format!("unknown cost `{s}` (dzctl has: default, ise, iae, itae)"),
             }),
         }
@@ -749,7 +750,7 @@ pub fn check(sc: &Scenario, opts: &TuneOptions) -> Result<Vec<Gain>, TuneError> 
     let name = opts.controller;
     if opts.within_conditions && name != ControllerName::Paper {
         return Err(TuneError::Argument {
-            arg: "--within-conditions",
+            arg: "within_conditions",
             message: format!(
                 "Theorem 2's conditions are the paper controller's; the {name} controller has none"
             ),
@@ -759,7 +760,7 @@ pub fn check(sc: &Scenario, opts: &TuneOptions) -> Result<Vec<Gain>, TuneError> 
     let n = gains.len();
     if opts.budget > MAX_BUDGET {
         return Err(TuneError::Argument {
-            arg: "--budget",
+            arg: "budget",
             message: format!(
                 "{} is above the limit of {MAX_BUDGET} cost evaluations",
                 opts.budget
@@ -768,7 +769,7 @@ pub fn check(sc: &Scenario, opts: &TuneOptions) -> Result<Vec<Gain>, TuneError> 
     }
     if opts.budget < n + 1 {
         return Err(TuneError::Argument {
-            arg: "--budget",
+            arg: "budget",
             message: format!(
                 "{} is too small: the {name} controller has {n} gains and the initial simplex \
                  needs {} cost evaluations",
