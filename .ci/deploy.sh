@@ -83,6 +83,9 @@ if [ ! -x "$VENV/bin/python" ]; then python3 -m venv "$VENV"; fi
 if "$VENV/bin/python" .ci/fmu_check.py "$OUT/fmu/dzctl_case2.fmu" "$SCENARIO" \
   "$OUT/rust/timeseries.csv" "$TS" "$OUT/fmu"; then ok "FMU validated and simulated"; else bad "FMU check"; fi
 
+echo "== embedded: stack.py reads llvm-objdump text across mapping symbols (fixture, Python only)"
+if python3 -B examples/embedded/test_stack.py; then ok "stack.py parser"; else bad "stack.py parser"; fi
+
 echo "== embedded: thumbv7em-none-eabihf (Cortex-M4F/M7F)"
 if rustup target list --installed 2>/dev/null | grep -q '^thumbv7em-none-eabihf$' ||
   timeout 180 rustup target add thumbv7em-none-eabihf; then
