@@ -57,13 +57,35 @@ pub enum Symbol {
     Const(f64),
 }
 
+/// Why a name may not be used where it is written.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum NameError {
+    /// No such name here; `known` lists the names there are.
+    #[error("unknown name `{name}` (the names here: {known})")]
+    Unknown {
+        /// The name.
+        name: String,
+        /// The names that may be used, comma-separated.
+        known: String,
+    },
+    /// The name exists but may not be used here.
+    #[error("{why}")]
+    NotAllowed {
+        /// The name.
+        name: String,
+        /// Why not (the rule and its source).
+        why: String,
+    },
+}
+
 /// Resolves a name to a symbol, or says why it may not be used here.
 pub trait Resolver {
-    /// The symbol of `name`, or the reason it is not allowed (e.g. an unknown name).
+    /// The symbol of `name`.
     ///
     /// # Errors
-    /// The message of the error reported at the name's position.
-    fn resolve(&self, name: &str) -> Result<Symbol, String>;
+    /// A [`NameError`], reported at the name's position.
+    fn resolve(&self, name: &str) -> Result<Symbol, NameError>;
     /// The slot of time `t`, if time may be used.
     fn time_slot(&self) -> Option<usize>;
 }
@@ -489,7 +511,7 @@ impl<'a, R: Resolver + ?Sized> Parser<'a, R> {
                 match self.resolver.resolve(&name) {
                     Ok(Symbol::Var(i)) => Ok(Node::Var(i)),
                     Ok(Symbol::Const(v)) => Ok(Node::Num(v)),
-                    Err(m) => Err(Lexer::err(col, m)),
+                    Err(e) => Err(Lexer::err(col, e.to_string())),
                 }
             }
             _ => Err(Lexer::err(
@@ -904,12 +926,15 @@ mod tests {
 
     struct Xt;
     impl Resolver for Xt {
-        fn resolve(&self, name: &str) -> Result<Symbol, String> {
+        fn resolve(&self, name: &str) -> Result<Symbol, NameError> {
             match name {
                 "t" => Ok(Symbol::Var(0)),
                 "x" => Ok(Symbol::Var(1)),
                 "k" => Ok(Symbol::Const(2.0)),
-                _ => Err(format!("unknown name `{name}`")),
+                _ => Err(NameError::Unknown {
+                    name: name.into(),
+                    known: "t, x, k".into(),
+                }),
             }
         }
         fn time_slot(&self) -> Option<usize> {

@@ -99,29 +99,87 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> OutDirError + '_ {
 /// `.` or `..` either), no control character and none of `\ / : * ? " < > |`.
 ///
 /// # Errors
-/// The reason, to be put after the field and value.
-pub fn check_name(name: &str) -> Result<(), String> {
+/// A [`NameError`]: its text is the reason, to be put after the field and value.
+pub fn check_name(name: &str) -> Result<(), NameError> {
     if name.is_empty() {
-        return Err("is empty".into());
+        return Err(NameError::Empty);
     }
     if name.len() > MAX_NAME_BYTES {
-        return Err(format!(
-            "is {} bytes long, at most {MAX_NAME_BYTES} are allowed",
-            name.len()
-        ));
+        return Err(NameError::TooLong { bytes: name.len() });
     }
     if name.starts_with('.') {
-        return Err("starts with `.` (a name is not a path)".into());
+        return Err(NameError::Dot);
     }
     if let Some(c) = name
         .chars()
         .find(|c| c.is_control() || "/\\:*?\"<>|".contains(*c))
     {
-        return Err(format!(
-            "contains {c:?} (a name is not a path; use letters, digits, `-` and `_`)"
-        ));
+        return Err(NameError::Char(c));
     }
     Ok(())
+}
+
+/// Why a name cannot be a folder name ([`check_name`]).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum NameError {
+    /// The name is empty.
+    #[error("is empty")]
+    Empty,
+    /// The name is too long.
+    #[error("is {bytes} bytes long, at most {MAX_NAME_BYTES} are allowed")]
+    TooLong {
+        /// Its length in bytes.
+        bytes: usize,
+    },
+    /// The name starts with `.`.
+    #[error("starts with `.` (a name is not a path)")]
+    Dot,
+    /// The name contains a path separator, a reserved or a control character.
+    #[error("contains {0:?} (a name is not a path; use letters, digits, `-` and `_`)")]
+    Char(char),
+}
+
+/// Why a folder is not a complete dzctl output ([`OutputManifest::verify`]).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ManifestError {
+    /// `manifest.json` cannot be read.
+    #[error("no readable {MANIFEST} ({source}): not a complete dzctl output folder")]
+    Unreadable {
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// `manifest.json` is not a manifest.
+    #[error("{MANIFEST} is malformed: {source}")]
+    Malformed {
+        /// The parser's error.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// The manifest is not dzctl's or does not say complete.
+    #[error("{MANIFEST} does not mark a complete dzctl output")]
+    Incomplete,
+    /// A listed file has another size.
+    #[error("{path} has {bytes} bytes, {MANIFEST} says {listed} (truncated or changed)")]
+    Size {
+        /// The file, relative to the folder.
+        path: String,
+        /// Its size.
+        bytes: u64,
+        /// The manifest's size.
+        listed: u64,
+    },
+    /// A listed file cannot be read.
+    #[error("{path} is listed in {MANIFEST}: {source}")]
+    Missing {
+        /// The file, relative to the folder.
+        path: String,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
 }
 
 /// One input file of a run, with its content hash.
@@ -200,28 +258,33 @@ impl OutputManifest {
     /// exists with its size.
     ///
     /// # Errors
-    /// What is missing or differs, in one line.
-    pub fn verify(dir: &Path) -> Result<Self, String> {
+    /// A [`ManifestError`]: what is missing or differs, in one line.
+    pub fn verify(dir: &Path) -> Result<Self, ManifestError> {
         let p = dir.join(MANIFEST);
-        let text = std::fs::read_to_string(&p).map_err(|e| {
-            format!("no readable {MANIFEST} ({e}): not a complete dzctl output folder")
-        })?;
+        let text =
+            std::fs::read_to_string(&p).map_err(|source| ManifestError::Unreadable { source })?;
         let m: Self =
-            serde_json::from_str(&text).map_err(|e| format!("{MANIFEST} is malformed: {e}"))?;
+            serde_json::from_str(&text).map_err(|source| ManifestError::Malformed { source })?;
         if m.tool != "dzctl" || !m.complete {
-            return Err(format!("{MANIFEST} does not mark a complete dzctl output"));
+            return Err(ManifestError::Incomplete);
         }
         for f in &m.files {
             let got = std::fs::metadata(dir.join(&f.path)).map(|md| md.len());
             match got {
                 Ok(b) if b == f.bytes => {}
-                Ok(b) => {
-                    return Err(format!(
-                        "{} has {b} bytes, {MANIFEST} says {} (truncated or changed)",
-                        f.path, f.bytes
-                    ))
+                Ok(bytes) => {
+                    return Err(ManifestError::Size {
+                        path: f.path.clone(),
+                        bytes,
+                        listed: f.bytes,
+                    })
                 }
-                Err(e) => return Err(format!("{} is listed in {MANIFEST}: {e}", f.path)),
+                Err(source) => {
+                    return Err(ManifestError::Missing {
+                        path: f.path.clone(),
+                        source,
+                    })
+                }
             }
         }
         Ok(m)
@@ -720,9 +783,12 @@ mod tests {
         assert_eq!(names, vec!["case".to_string()]);
         // A truncated file is detected.
         std::fs::write(fin.join("b.csv"), "").unwrap();
-        assert!(OutputManifest::verify(&fin)
-            .unwrap_err()
-            .contains("truncated"));
+        let e = OutputManifest::verify(&fin).unwrap_err();
+        assert!(
+            matches!(&e, ManifestError::Size { bytes: 0, .. })
+                && e.to_string().contains("truncated"),
+            "{e}"
+        );
     }
 
     #[test]

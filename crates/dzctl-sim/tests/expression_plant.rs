@@ -8,7 +8,7 @@
 
 use std::path::Path;
 
-use dzctl_sim::expr::{Compiled, Resolver, Symbol};
+use dzctl_sim::expr::{Compiled, NameError, Resolver, Symbol};
 use dzctl_sim::record::Trace;
 use dzctl_sim::run::{run, RunSummary};
 use dzctl_sim::scenario::{Scenario, ScenarioError};
@@ -588,11 +588,14 @@ fn expr_strategy() -> impl Strategy<Value = E> {
 
 struct Tx;
 impl Resolver for Tx {
-    fn resolve(&self, name: &str) -> Result<Symbol, String> {
+    fn resolve(&self, name: &str) -> Result<Symbol, NameError> {
         match name {
             "t" => Ok(Symbol::Var(0)),
             "x" => Ok(Symbol::Var(1)),
-            _ => Err(format!("unknown `{name}`")),
+            _ => Err(NameError::Unknown {
+                name: name.into(),
+                known: "t, x".into(),
+            }),
         }
     }
     fn time_slot(&self) -> Option<usize> {

@@ -20,7 +20,7 @@ use std::sync::{Mutex, OnceLock};
 
 pub use super::PlantError;
 use super::{check::err as perr, Plant, Units, MAX_PLANT_STATES};
-use crate::expr::{Compiled, Func, Resolver, Switch, Symbol};
+use crate::expr::{Compiled, Func, NameError, Resolver, Switch, Symbol};
 use crate::record::PAPER_COLUMNS;
 use dzctl_core::KnownTerms;
 use serde::{Deserialize, Serialize};
@@ -141,33 +141,37 @@ impl Names<'_> {
 }
 
 impl Resolver for Names<'_> {
-    fn resolve(&self, name: &str) -> Result<Symbol, String> {
+    fn resolve(&self, name: &str) -> Result<Symbol, NameError> {
+        let not_allowed = |why: String| NameError::NotAllowed {
+            name: name.to_string(),
+            why,
+        };
         if name == "t" {
             return Ok(Symbol::Var(T_SLOT));
         }
         if name == "u" {
             return match self.ctx {
                 Context::Rhs => Ok(Symbol::Var(U_SLOT)),
-                Context::Known => {
-                    Err("the input `u` cannot be used in a known term (eqs. 4, 7)".to_string())
-                }
-                Context::Output => {
-                    Err("the input `u` cannot be used in an output (it is recorded as `u`)".into())
-                }
+                Context::Known => Err(not_allowed(
+                    "the input `u` cannot be used in a known term (eqs. 4, 7)".into(),
+                )),
+                Context::Output => Err(not_allowed(
+                    "the input `u` cannot be used in an output (it is recorded as `u`)".into(),
+                )),
             };
         }
         if let Some(i) = self.spec.states.iter().position(|s| s == name) {
             if self.ctx == Context::Known {
                 if i == 1 {
-                    return Err(format!(
+                    return Err(not_allowed(format!(
                         "`{name}` is x2, the unknown state of Model (1): a known term cannot use it"
-                    ));
+                    )));
                 }
                 if i > 1 && !self.spec.measured.iter().any(|m| m == name) {
-                    return Err(format!(
+                    return Err(not_allowed(format!(
                         "`{name}` is not measured: list it in plant.measured to use it in a \
                          known term"
-                    ));
+                    )));
                 }
             }
             return Ok(Symbol::Var(X_SLOT + i));
@@ -175,10 +179,10 @@ impl Resolver for Names<'_> {
         if let Some(v) = self.spec.parameters.get(name) {
             return Ok(Symbol::Const(*v));
         }
-        Err(format!(
-            "unknown name `{name}` (the names here: {})",
-            self.list()
-        ))
+        Err(NameError::Unknown {
+            name: name.to_string(),
+            known: self.list(),
+        })
     }
 
     fn time_slot(&self) -> Option<usize> {

@@ -351,6 +351,15 @@ pub enum SweepError {
         /// What differs or is missing.
         message: String,
     },
+    /// A shard's output folder that is not a complete dzctl output (its `manifest.json`).
+    #[error("{folder}: {source}")]
+    Unfinished {
+        /// The folder.
+        folder: String,
+        /// What its manifest says or lacks.
+        #[source]
+        source: Boxed<crate::outdir::ManifestError>,
+    },
     /// A file of an output (`runs.csv`, `sweep.json`, …) that could not be read or written.
     #[error(transparent)]
     Table(#[from] TableError),
@@ -541,6 +550,7 @@ impl SweepError {
             | SweepError::ManifestJson { .. }
             | SweepError::NoManifest { .. }
             | SweepError::Shard { .. }
+            | SweepError::Unfinished { .. }
             | SweepError::Output { .. } => true,
             SweepError::Table(t) => t.is_input(),
             _ => false,
@@ -558,6 +568,7 @@ impl SweepError {
             | SweepError::OverridesParse { file, .. }
             | SweepError::OverridesInvalid { file, .. } => file.clone(),
             SweepError::Shard { label, .. } => label.clone(),
+            SweepError::Unfinished { folder, .. } => Some(folder.clone()),
             SweepError::Read { file, .. } => Some(file.clone()),
             SweepError::Output { label, .. } | SweepError::ManifestJson { label, .. } => {
                 Some(label.clone())

@@ -567,7 +567,10 @@ impl Manifest {
 /// # Errors
 /// A missing, oversized, malformed or out-of-bounds `sweep.json`, or an incomplete folder.
 pub fn read_manifest(dir: &Path) -> Result<Manifest, SweepError> {
-    OutputManifest::verify(dir).map_err(|e| folder_err(dir, e))?;
+    OutputManifest::verify(dir).map_err(|e| SweepError::Unfinished {
+        folder: dir.display().to_string(),
+        source: super::Boxed::new(e),
+    })?;
     let mp = dir.join("sweep.json");
     let no_manifest = |source| SweepError::NoManifest {
         folder: dir.to_path_buf(),
