@@ -36,7 +36,7 @@ pub fn compare<'py>(
         .map_err(|e| match e {
             CompareError::Scenario(s) => errors::scenario(py, &s),
             CompareError::Write { .. } | CompareError::Plot(_) => errors::output(e.to_string()),
-            e => errors::run(format!("{}: {e}", sc.file.name)),
+            e => errors::run(format!("{}: {e}", sc.name())),
         })?;
     od.commit(&Provenance {
         command: "compare (Python)".into(),

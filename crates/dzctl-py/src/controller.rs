@@ -460,7 +460,7 @@ impl Controller {
         let py = scenario.py();
         let sc = input::scenario(scenario)?;
         let opts = Options {
-            manual_filters: match sc.file.controller.start {
+            manual_filters: match sc.controller_spec().start {
                 StartPolicy::Bumpless => FilterPolicy::Hold,
                 StartPolicy::FromT0 => FilterPolicy::Run,
             },
@@ -468,12 +468,12 @@ impl Controller {
         };
         let mode = if sc.t_close() > 0.0 {
             Mode::Manual {
-                u: sc.file.open_loop.u,
+                u: sc.open_loop().u,
             }
         } else {
             Mode::Auto
         };
-        let core = Core::new(sc.params, sc.init, mode, opts)
+        let core = Core::new(*sc.params(), *sc.init(), mode, opts)
             .map_err(|e| errors::param(py, "Controller", &e))?;
         Ok(Self { core })
     }

@@ -53,13 +53,13 @@ pub struct Run {
 /// Runs `sc` with its controller into a full trace and the claims report, without the GIL.
 fn simulate_full(py: Python<'_>, sc: &Scenario) -> PyResult<(Trace, ClaimsReport, RunSummary)> {
     let res = py.detach(|| {
-        let ctrl = dzctl_sim::controller::build(sc, sc.file.simulation.controller)
+        let ctrl = dzctl_sim::controller::build(sc, sc.simulation().controller)
             .map_err(|e| e.to_string())?;
         let rec = Record {
             trace_every: Some(1),
             ..Record::default()
         };
-        let run = simulate(sc, ctrl.as_ref(), rec).map_err(|e| format!("{}: {e}", sc.file.name))?;
+        let run = simulate(sc, ctrl.as_ref(), rec).map_err(|e| format!("{}: {e}", sc.name()))?;
         Ok::<_, String>((
             run.trace.unwrap_or_else(|| Trace::new(1)),
             run.report,
@@ -150,7 +150,7 @@ impl Run {
     /// The scenario's name.
     #[getter]
     fn name(&self) -> &str {
-        &self.scenario.file.name
+        self.scenario.name()
     }
 
     /// Column name -> read-only 1-D float64 array: the columns of `timeseries.csv`, in order.
@@ -214,7 +214,7 @@ impl Run {
     /// The scenario that ran, as a dict with every default filled in (`dzctl.run` accepts it).
     #[getter]
     fn scenario<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, &self.scenario.file)
+        to_py(py, &self.scenario.file())
     }
 
     /// The claims report as Markdown (`claims.md`).
@@ -269,7 +269,7 @@ impl Run {
     fn __repr__(&self) -> String {
         format!(
             "<dzctl.Run {}: {} rows, {} of {} claims hold>",
-            self.scenario.file.name,
+            self.scenario.name(),
             self.summary.rows,
             self.report.holding(),
             self.report.claims.len()
@@ -329,7 +329,7 @@ pub fn run(
 #[pyfunction]
 pub fn check<'py>(py: Python<'py>, scenario: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
     let sc = input::scenario(scenario)?;
-    let report = dzctl_core::condition_report(&sc.params, sc.file.controller.beta2, None);
+    let report = dzctl_core::condition_report(sc.params(), sc.controller_spec().beta2, None);
     let entries: Vec<dzctl_sim::claims::ConditionEntry> =
         report.all().into_iter().map(Into::into).collect();
     to_py(py, &entries)
@@ -343,7 +343,7 @@ pub fn load_scenario<'py>(
     scenario: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let sc = input::scenario(scenario)?;
-    to_py(py, &sc.file)
+    to_py(py, sc.file())
 }
 
 /// Runs both paper cases and the labelled variant of case 1 into `out_dir/<name>/`, with
@@ -365,7 +365,7 @@ pub fn reproduce(py: Python<'_>, out_dir: PathBuf) -> PyResult<Vec<Run>> {
             errors::scenario(py, &e)
         })?;
         let r = Run::new(py, sc)?;
-        let name = r.scenario.file.name.clone();
+        let name = r.scenario.name().to_string();
         r.write_into(py, &out_dir.join(&name))?;
         let _ = writeln!(
             index,

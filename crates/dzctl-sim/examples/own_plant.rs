@@ -249,8 +249,8 @@ pub fn run_example(dir: &Path) -> Result<Outcome, String> {
         k_p: 20.0,
         k_d: 6.0,
         tau: 0.02,
-        u_min: sc.params.u_min,
-        u_max: sc.params.u_max,
+        u_min: sc.params().u_min,
+        u_max: sc.params().u_max,
     };
     let own = run_with_into(&sc, &pd, &d, &with_metrics, &|_| {}).map_err(|e| e.to_string())?;
     let mut files = paper.files.clone();

@@ -201,16 +201,16 @@ impl ClaimsReport {
 #[must_use]
 pub fn metrics_config(sc: &Scenario) -> MetricsConfig {
     MetricsConfig {
-        eps: sc.params.eps,
-        a_2: sc.params.a_2,
+        eps: sc.params().eps,
+        a_2: sc.params().a_2,
         t_close: sc.t_close(),
-        settle_time: sc.file.claims.settle_time,
-        u_min: sc.params.u_min,
-        u_max: sc.params.u_max,
-        chatter_amplitude: sc.file.claims.chatter_amplitude,
-        horizon: sc.file.simulation.horizon,
-        saturation_tolerance: sc.file.claims.saturation_tolerance
-            * (sc.params.u_max - sc.params.u_min),
+        settle_time: sc.claims_spec().settle_time,
+        u_min: sc.params().u_min,
+        u_max: sc.params().u_max,
+        chatter_amplitude: sc.claims_spec().chatter_amplitude,
+        horizon: sc.simulation().horizon,
+        saturation_tolerance: sc.claims_spec().saturation_tolerance
+            * (sc.params().u_max - sc.params().u_min),
     }
 }
 
@@ -245,7 +245,7 @@ fn g(v: f64) -> String {
 /// Reasons that apply to every tracking claim of the run.
 fn tracking_reasons(sc: &Scenario, m: &Metrics, p: &Params, conds: &[Condition]) -> Vec<String> {
     let mut why = Vec::new();
-    let plant = sc.plant.as_plant();
+    let plant = sc.plant();
     if plant.output_nondecreasing(p.u_min) && m.x1_at_close > m.r_closed_range[0] + p.eps {
         why.push(format!(
             "unreachable command: x1 = {} at the loop closure (t = {}), but r falls to {} \
@@ -257,7 +257,7 @@ fn tracking_reasons(sc: &Scenario, m: &Metrics, p: &Params, conds: &[Condition])
             g(p.u_min)
         ));
     }
-    if m.saturation_fraction > sc.file.claims.saturation_max_fraction {
+    if m.saturation_fraction > sc.claims_spec().saturation_max_fraction {
         why.push(format!(
             "u_nc lies outside [u_min, u_max] during {:.1}% of the closed loop; Theorem 2's proof \
              covers only moments without saturation",
@@ -284,9 +284,9 @@ fn tracking_reasons(sc: &Scenario, m: &Metrics, p: &Params, conds: &[Condition])
 #[must_use]
 pub fn work_limits(sc: &Scenario) -> Vec<String> {
     let mut out = Vec::new();
-    if let Some(ts) = sc.file.simulation.sample_time {
+    if let Some(ts) = sc.simulation().sample_time {
         let o = dzctl_core::Options::default();
-        let substep = o.max_substep.unwrap_or(10.0 * sc.params.tau_t1);
+        let substep = o.max_substep.unwrap_or(10.0 * sc.params().tau_t1);
         let cap = f64::from(o.max_substeps) * substep;
         if ts > cap {
             out.push(format!(
@@ -303,13 +303,13 @@ pub fn work_limits(sc: &Scenario) -> Vec<String> {
 /// Builds the report from a run's metrics.
 #[must_use]
 pub fn evaluate(sc: &Scenario, m: &Metrics) -> ClaimsReport {
-    let p = &sc.params;
-    let cl = &sc.file.claims;
+    let p = sc.params();
+    let cl = &sc.claims_spec();
     let slack = 1.0 + cl.band_slack;
     let eps = p.eps;
     let cr = condition_report(
         p,
-        sc.file.controller.beta2,
+        sc.controller_spec().beta2,
         Some((m.neg_f1a_range[0], m.neg_f1a_range[1])),
     );
     let conds = cr.all();
@@ -447,10 +447,10 @@ pub fn evaluate(sc: &Scenario, m: &Metrics) -> ClaimsReport {
     let change = m.theta_change[0].max(m.theta_change[1]);
     // dθ̂/dt = Γ|f_v1|φ is exactly zero while f_v1 = 0; an implicit integrator still moves θ̂ by
     // round-off of the order of its absolute tolerance, which is not a change of θ̂.
-    let theta_tol = if sc.file.simulation.sample_time.is_some() {
+    let theta_tol = if sc.simulation().sample_time.is_some() {
         0.0
     } else {
-        10.0 * sc.tol.atol
+        10.0 * sc.tol().atol
     };
     let late_bound = 0.05 * change + theta_tol;
     let finite = m.theta_final.iter().all(|v| v.is_finite());
@@ -580,9 +580,9 @@ pub fn evaluate(sc: &Scenario, m: &Metrics) -> ClaimsReport {
     );
 
     ClaimsReport {
-        scenario: sc.file.name.clone(),
-        description: sc.file.description.clone(),
-        sample_time: sc.file.simulation.sample_time,
+        scenario: sc.name().to_string(),
+        description: sc.description().to_string(),
+        sample_time: sc.simulation().sample_time,
         conditions: conds.into_iter().map(ConditionEntry::from).collect(),
         health: RunHealth {
             work_limits: work_limits(sc),

@@ -149,7 +149,7 @@ pub struct Comparison {
 /// rise or settling times of it would mean nothing).
 #[must_use]
 pub fn step_times(sc: &Scenario) -> Vec<f64> {
-    match &sc.file.command {
+    match &sc.command() {
         Command::Steps { steps, .. } => {
             let tc = sc.t_close();
             let mut v = if tc > 0.0 { vec![tc] } else { Vec::new() };
@@ -196,7 +196,10 @@ fn performance(
     let pick = |v: &[f64]| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
     let (t, y, r) = (pick(&s.t), pick(&s.y), pick(&s.r));
     let steps = step_metrics(&t, &y, &r, &step_times(sc), &StepConfig::default())?;
-    let mut w = WindowAccumulator::new(WindowConfig::for_limits(sc.params.u_min, sc.params.u_max))?;
+    let mut w = WindowAccumulator::new(WindowConfig::for_limits(
+        sc.params().u_min,
+        sc.params().u_max,
+    ))?;
     for &i in &idx {
         w.push(s.t[i], s.r[i] - s.y[i], s.u[i], Some(s.u_nc[i]))?;
     }
@@ -336,11 +339,11 @@ pub fn compare(
         results.push(res);
     }
     let cmp = Comparison {
-        scenario: sc.file.name.clone(),
-        description: sc.file.description.clone(),
-        sample_time: sc.file.simulation.sample_time,
+        scenario: sc.name().to_string(),
+        description: sc.description().to_string(),
+        sample_time: sc.simulation().sample_time,
         t_close: sc.t_close(),
-        horizon: sc.file.simulation.horizon,
+        horizon: sc.simulation().horizon,
         step_times: step_times(sc),
         error: "r - y, y = x1, over the closed loop (rows of faulty samples left out)",
         controllers: results,
@@ -557,7 +560,7 @@ const MAX_PLOT_POINTS: usize = 20_000;
 /// The overlay figure: (a) y of every controller with r, (b) u with the limits, (c) r − y.
 /// The overlay figure of one or more runs of `sc`: (a) y with r, (b) u, (c) r − y in closed loop.
 pub(crate) fn overlay(sc: &Scenario, traces: &[(&str, &Recording)]) -> Figure {
-    let units = sc.plant.as_plant().units();
+    let units = sc.plant().units();
     let vl = if sc.t_close() > 0.0 {
         vec![VLine {
             x: sc.t_close(),
@@ -603,17 +606,17 @@ pub(crate) fn overlay(sc: &Scenario, traces: &[(&str, &Recording)]) -> Figure {
         );
     }
     b.bands = vec![Band {
-        lo: sc.params.u_min,
-        hi: sc.params.u_max,
+        lo: sc.params().u_min,
+        hi: sc.params().u_max,
         label: "[u_min, u_max]".into(),
     }];
     a.vlines.clone_from(&vl);
     b.vlines.clone_from(&vl);
     Figure {
         title: if traces.len() == 1 {
-            format!("{}: {} controller", sc.file.name, traces[0].0)
+            format!("{}: {} controller", sc.name(), traces[0].0)
         } else {
-            format!("{}: controllers compared", sc.file.name)
+            format!("{}: controllers compared", sc.name())
         },
         panels: vec![a, b, c],
         columns: 1,

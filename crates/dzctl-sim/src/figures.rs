@@ -33,12 +33,12 @@ impl<'a> FigureContext<'a> {
     #[must_use]
     pub fn for_scenario(sc: &'a Scenario) -> Self {
         Self {
-            name: &sc.file.name,
-            units: sc.plant.as_plant().units(),
-            eps: sc.params.eps,
-            a_2: sc.params.a_2,
+            name: sc.name(),
+            units: sc.plant().units(),
+            eps: sc.params().eps,
+            a_2: sc.params().a_2,
             t_close: sc.t_close(),
-            u_limits: (sc.params.u_min, sc.params.u_max),
+            u_limits: (sc.params().u_min, sc.params().u_max),
             detail: 2.0,
         }
     }
@@ -51,7 +51,7 @@ pub const MAX_PLOT_ROWS: usize = 20_000;
 /// [`MAX_PLOT_ROWS`] rows are drawn (the CSV keeps every row).
 #[must_use]
 pub fn plot_decimation(sc: &Scenario) -> usize {
-    let s = &sc.file.simulation;
+    let s = &sc.simulation();
     let step = match s.sample_time {
         Some(ts) => s.output_dt.max(ts),
         None => s.output_dt,

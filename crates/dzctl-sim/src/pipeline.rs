@@ -254,7 +254,7 @@ pub fn run_into(
 ) -> Result<Outcome, PipelineError> {
     let sc = &scenario_for(sc, opts)?;
     let ctrl =
-        controller::build(sc, sc.file.simulation.controller).map_err(PipelineError::Controller)?;
+        controller::build(sc, sc.simulation().controller).map_err(PipelineError::Controller)?;
     let applied = Options {
         sample_time: None,
         controller: None,

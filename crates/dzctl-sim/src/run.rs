@@ -68,7 +68,7 @@ pub enum RunError {
 /// # Errors
 /// [`RunError`] when the controller cannot be built, the integrator fails or the run diverges.
 pub fn run(sc: &Scenario, sink: &mut dyn Sink) -> Result<RunSummary, RunError> {
-    let ctrl = controller::build(sc, sc.file.simulation.controller)?;
+    let ctrl = controller::build(sc, sc.simulation().controller)?;
     run_controller(sc, ctrl.as_ref(), sink)
 }
 
@@ -85,7 +85,7 @@ pub fn run_controller(
     ctrl: &dyn SimController,
     sink: &mut dyn Sink,
 ) -> Result<RunSummary, RunError> {
-    match sc.file.simulation.sample_time {
+    match sc.simulation().sample_time {
         Some(ts) => run_sampled(sc, ctrl, ts, sink),
         None => run_continuous(sc, ctrl, sink),
     }
@@ -171,9 +171,9 @@ impl OdeSystem for LoopOde<'_> {
 
 /// Sorted, de-duplicated breakpoints strictly inside `(0, horizon)`, with `0` and `horizon`.
 fn segment_bounds(sc: &Scenario) -> Vec<f64> {
-    let horizon = sc.file.simulation.horizon;
-    let mut b: Vec<f64> = sc.file.command.breakpoints(horizon);
-    b.extend(sc.plant.as_plant().breakpoints(horizon));
+    let horizon = sc.simulation().horizon;
+    let mut b: Vec<f64> = sc.command().breakpoints(horizon);
+    b.extend(sc.plant().breakpoints(horizon));
     b.push(sc.t_close());
     b.retain(|&t| t > 0.0 && t < horizon);
     b.push(0.0);
@@ -307,7 +307,7 @@ fn begin<'a>(
     ctrl: &'a dyn SimController,
     sink: &mut dyn Sink,
 ) -> Result<(Emitter<'a>, usize), RunError> {
-    let plant = sc.plant.as_plant();
+    let plant = sc.plant();
     let k_own = ctrl.signal_names().len();
     if k_own > MAX_OWN {
         return Err(RunError::Controller(ParamError {
@@ -319,8 +319,8 @@ fn begin<'a>(
     sink.begin(&Columns::new(plant, ctrl));
     let em = Emitter {
         plant,
-        a_2: sc.params.a_2,
-        b_m: sc.params.b_m,
+        a_2: sc.params().a_2,
+        b_m: sc.params().b_m,
         own_names: ctrl.signal_names(),
         extras: vec![0.0; plant.extra_names().len()],
     };
@@ -330,7 +330,7 @@ fn begin<'a>(
 /// The open-loop drive and what the filters do meanwhile.
 fn open_loop_drive(sc: &Scenario) -> Drive {
     Drive::Manual {
-        u: sc.file.open_loop.u,
+        u: sc.open_loop().u,
         filters: controller::manual_filters(sc),
     }
 }
@@ -363,16 +363,16 @@ fn run_continuous_chunked(
     chunk: usize,
 ) -> Result<RunSummary, RunError> {
     let (mut em, k_own) = begin(sc, ctrl, sink)?;
-    let plant = sc.plant.as_plant();
+    let plant = sc.plant();
     let n = plant.dim();
     let nc = ctrl.n_states();
     let t_close = sc.t_close();
     let mut y = vec![0.0; n + nc];
     y[..n].copy_from_slice(&plant.initial_state()[..n]);
     y[n..].copy_from_slice(&ctrl.initial_state());
-    let sim = &sc.file.simulation;
-    let cmd = sc.file.command.prepare();
-    let opts = SolverOptions::new(sim.method.into(), sc.tol);
+    let sim = &sc.simulation();
+    let cmd = sc.command().prepare();
+    let opts = SolverOptions::new(sim.method.into(), sc.tol());
     let bounds = segment_bounds(sc);
     let grid = OutputGrid::new(sim.horizon, sim.output_dt);
     let snap = 1e-9 * sim.output_dt;
@@ -395,7 +395,7 @@ fn run_continuous_chunked(
             open_loop_drive(sc)
         };
         let at_closure = closed && (a - t_close).abs() <= 1e-12 * sim.horizon.max(1.0);
-        if at_closure && sc.file.controller.start == StartPolicy::Bumpless {
+        if at_closure && sc.controller_spec().start == StartPolicy::Bumpless {
             let inputs = Inputs {
                 x1: y[0],
                 r: cmd.eval(a),
@@ -554,12 +554,12 @@ pub fn run_sampled(
     sink: &mut dyn Sink,
 ) -> Result<RunSummary, RunError> {
     let (mut em, k_own) = begin(sc, ctrl, sink)?;
-    let plant = sc.plant.as_plant();
+    let plant = sc.plant();
     let n = plant.dim();
-    let sim = &sc.file.simulation;
-    let cmd = sc.file.command.prepare();
+    let sim = &sc.simulation();
+    let cmd = sc.command().prepare();
     let t_close = sc.t_close();
-    let bumpless = sc.file.controller.start == StartPolicy::Bumpless;
+    let bumpless = sc.controller_spec().start == StartPolicy::Bumpless;
     let mode = if t_close > 0.0 || bumpless {
         Mode::Manual {
             u: controller::start_input(sc),
@@ -574,14 +574,14 @@ pub fn run_sampled(
     };
     let mut face = ctrl.sampled(mode, filters)?;
     let mut x = plant.initial_state();
-    let noise = sc.file.sensor.noise_std;
+    let noise = sc.sensor().noise_std;
     let normal =
         Normal::new(0.0, noise.max(f64::MIN_POSITIVE)).map_err(|_| RunError::NonFinite {
             t: 0.0,
             what: "sensor.noise_std",
             value: noise,
         })?;
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(sc.file.sensor.seed);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(sc.sensor().seed);
     let samples = (sim.horizon / ts + 1e-9).floor() as usize;
     let every = ((sim.output_dt / ts).round() as usize).max(1);
     let substeps = ((ts / sim.plant_max_step).ceil() as usize).max(1);
@@ -668,7 +668,7 @@ mod tests {
     #[test]
     fn chunked_output_keeps_every_row() {
         let text = include_str!("../../../scenarios/paper-case2.toml");
-        let mut file = Scenario::from_toml_str(text).unwrap().file;
+        let mut file = Scenario::from_toml_str(text).unwrap().file().clone();
         file.simulation.output_dt = 0.01;
         let sc = Scenario::from_file(file).unwrap();
         let ctrl = crate::controller::paper::PaperController::new(&sc);

@@ -350,21 +350,121 @@ fn serr(field: impl Into<String>, message: impl Into<String>) -> ScenarioError {
 }
 
 /// A validated scenario, ready to run.
+///
+/// It owns what it validated and gives it out read-only: the sections of the file
+/// ([`Scenario::simulation`], [`Scenario::command`], …), the plant built from `[plant]`, the
+/// controller's parameters and initial states. It cannot be changed in place, so it cannot
+/// become invalid: to change a field, edit a copy of [`Scenario::file`] and validate it again
+/// ([`Scenario::from_file`]), or use [`Scenario::with_sample_time`],
+/// [`Scenario::with_controller`] and [`Scenario::with_plant`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scenario {
-    /// What the file said (kept for the record and for sweeps).
-    pub file: ScenarioFile,
-    /// The plant.
-    pub plant: PlantModel,
-    /// Observer and controller parameters.
-    pub params: Params,
-    /// Observer and controller initial states.
-    pub init: InitialState,
-    /// Integrator tolerances.
-    pub tol: Tolerances,
+    file: ScenarioFile,
+    plant: PlantModel,
+    params: Params,
+    init: InitialState,
+    tol: Tolerances,
 }
 
 impl Scenario {
+    /// The file as validated, defaults filled in (to write it back, or to edit a copy and
+    /// validate it again).
+    #[must_use]
+    pub fn file(&self) -> &ScenarioFile {
+        &self.file
+    }
+
+    /// The scenario's name (`name`).
+    #[must_use]
+    pub fn name(&self) -> &str {
+        &self.file.name
+    }
+
+    /// Its description (`description`).
+    #[must_use]
+    pub fn description(&self) -> &str {
+        &self.file.description
+    }
+
+    /// `[simulation]`: horizon, output grid, integrator, sample time, controller.
+    #[must_use]
+    pub fn simulation(&self) -> &SimulationSpec {
+        &self.file.simulation
+    }
+
+    /// `[command]`: the set point r(t).
+    #[must_use]
+    pub fn command(&self) -> &Command {
+        &self.file.command
+    }
+
+    /// `[open_loop]`: the phase before the loop closes.
+    #[must_use]
+    pub fn open_loop(&self) -> &OpenLoopSpec {
+        &self.file.open_loop
+    }
+
+    /// `[sensor]`: measurement noise.
+    #[must_use]
+    pub fn sensor(&self) -> &SensorSpec {
+        &self.file.sensor
+    }
+
+    /// `[claims]`: the windows and tolerances of the claims report.
+    #[must_use]
+    pub fn claims_spec(&self) -> &ClaimsSpec {
+        &self.file.claims
+    }
+
+    /// `[observer]` as written (its parameters are in [`Scenario::params`]).
+    #[must_use]
+    pub fn observer_spec(&self) -> &ObserverSpec {
+        &self.file.observer
+    }
+
+    /// `[controller]` as written: the paper controller's gains (in [`Scenario::params`]), the
+    /// input limits every controller shares, the start policy, β2.
+    #[must_use]
+    pub fn controller_spec(&self) -> &ControllerSpec {
+        &self.file.controller
+    }
+
+    /// `[controllers.NAME]`: the baselines' tables.
+    #[must_use]
+    pub fn controllers(&self) -> &ControllersSpec {
+        &self.file.controllers
+    }
+
+    /// The plant, built from `[plant]` (or given with [`Scenario::with_plant`]).
+    #[must_use]
+    pub fn plant(&self) -> &dyn crate::plant::Plant {
+        self.plant.as_plant()
+    }
+
+    /// The plant's model (which plant it is).
+    #[must_use]
+    pub fn plant_model(&self) -> &PlantModel {
+        &self.plant
+    }
+
+    /// The paper controller's parameters (`[observer]`, `[controller]`), validated.
+    #[must_use]
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// The paper controller's initial states, defaults resolved.
+    #[must_use]
+    pub fn init(&self) -> &InitialState {
+        &self.init
+    }
+
+    /// The integrator's tolerances.
+    #[must_use]
+    pub fn tol(&self) -> Tolerances {
+        self.tol
+    }
+
     /// Parses and validates TOML text.
     ///
     /// # Errors

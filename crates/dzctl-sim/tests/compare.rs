@@ -91,7 +91,7 @@ fn the_scenario_chooses_its_controller_and_its_columns() {
             "{e}"
         );
     }
-    let mut file = Scenario::from_toml_str(MSD).unwrap().file;
+    let mut file = Scenario::from_toml_str(MSD).unwrap().file().clone();
     file.controllers.pid = None;
     file.simulation.controller = ControllerName::Pid;
     let e = Scenario::from_file(file).unwrap_err();
@@ -175,7 +175,7 @@ fn compare_case2_runs_all_five() {
 #[test]
 fn each_baseline_tracks_case2() {
     let sc = Scenario::from_toml_str(CASE2).unwrap();
-    let from = sc.t_close() + sc.file.claims.settle_time;
+    let from = sc.t_close() + sc.claims_spec().settle_time;
     let mut paper_worst = None;
     for &name in ControllerName::ALL {
         let c = build(&sc, name).unwrap();

@@ -34,8 +34,8 @@ fn main() {
     );
     assert!(text.contains("step(t - 1)"), "the switching terms are in");
     let sc = Scenario::from_toml_str(&text).expect("valid");
-    assert!(sc.plant.as_plant().has_jumps());
-    let plant = sc.plant.as_plant();
+    assert!(sc.plant().has_jumps());
+    let plant = sc.plant();
     let n = plant.dim();
     let x0 = plant.initial_state();
     let mut dx = [0.0; 16];

@@ -27,7 +27,7 @@ fn load(name: &str) -> Scenario {
 
 fn trace_of(sc: &Scenario) -> (Trace, RunSummary) {
     let mut tr = Trace::new(1);
-    let s = run(sc, &mut tr).unwrap_or_else(|e| panic!("{}: {e}", sc.file.name));
+    let s = run(sc, &mut tr).unwrap_or_else(|e| panic!("{}: {e}", sc.name()));
     (tr, s)
 }
 
@@ -55,7 +55,7 @@ fn twin(builtin: &str, expression: &str, sample_time: Option<f64>) {
     assert!(ta.len() > 1000, "{builtin}: {} rows", ta.len());
     assert_same_columns(&ta, &tb, 1e-10, expression);
     assert_eq!(sa.segments, sb.segments, "{expression}: segments");
-    assert_eq!(a.plant.as_plant().units(), b.plant.as_plant().units());
+    assert_eq!(a.plant().units(), b.plant().units());
 }
 
 #[test]
@@ -105,8 +105,8 @@ fn shipped_expression_scenarios_run() {
         let sc = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
         let (tr, _) = trace_of(&sc);
         let t = tr.column("t").unwrap();
-        assert!((t[t.len() - 1] - sc.file.simulation.horizon).abs() < 1e-9);
-        let (lo, hi) = (sc.params.u_min, sc.params.u_max);
+        assert!((t[t.len() - 1] - sc.simulation().horizon).abs() < 1e-9);
+        let (lo, hi) = (sc.params().u_min, sc.params().u_max);
         for &u in tr.column("u").unwrap() {
             assert!(
                 u.is_finite() && u >= lo && u <= hi,
@@ -359,7 +359,7 @@ fn any_number_of_recorded_columns() {
         1,
     );
     let base = Scenario::from_toml_str(&text).unwrap_or_else(|e| panic!("{e}"));
-    let names = base.plant.as_plant().extra_names();
+    let names = base.plant().extra_names();
     assert_eq!(names.len(), 42, "{names:?}");
     for sc in [base.clone(), base.with_sample_time(0.01).unwrap()] {
         let (tr, _) = trace_of(&sc);
@@ -403,7 +403,7 @@ fn square_and_step_switches_bound_segments() {
     )
     .replace("output_dt = 0.01", "output_dt = 0.25");
     let sc = Scenario::from_toml_str(&text).unwrap();
-    let mut bp = sc.plant.as_plant().breakpoints(4.0);
+    let mut bp = sc.plant().breakpoints(4.0);
     bp.sort_by(f64::total_cmp);
     assert_eq!(bp, vec![0.0, 1.0, 1.25, 2.0, 3.0, 4.0]);
     let (tr, s) = trace_of(&sc);
@@ -433,8 +433,8 @@ fn square_and_step_signals_match_the_expression_functions() {
         .replace("0.2*sin(2*pi*t/5)", "0.2*square(t - 0.5, 3)");
     let a = Scenario::from_toml_str(&builtin).unwrap();
     let b = Scenario::from_toml_str(&expression).unwrap();
-    let mut ba = a.plant.as_plant().breakpoints(12.0);
-    let mut bb = b.plant.as_plant().breakpoints(12.0);
+    let mut ba = a.plant().breakpoints(12.0);
+    let mut bb = b.plant().breakpoints(12.0);
     ba.sort_by(f64::total_cmp);
     bb.sort_by(f64::total_cmp);
     assert_eq!(ba.len(), 8, "{ba:?}");

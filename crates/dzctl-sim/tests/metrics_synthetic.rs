@@ -13,7 +13,7 @@ use std::f64::consts::PI;
 /// The columns of a run of the paper's controller on the reactor (extras v, c_bi).
 fn paper_columns() -> Columns {
     let sc = Scenario::from_toml_str(include_str!("../../../scenarios/paper-case2.toml")).unwrap();
-    Columns::new(sc.plant.as_plant(), &PaperController::new(&sc))
+    Columns::new(sc.plant(), &PaperController::new(&sc))
 }
 
 fn zero_signals() -> Signals {

@@ -55,10 +55,10 @@ f_1a = "-1"
 #[test]
 fn held_voltage_gives_the_closed_form_step_response() {
     let sc = load(&text()).unwrap();
-    let PlantModel::MotorPosition(m) = &sc.plant else {
-        panic!("not the motor: {:?}", sc.plant)
+    let PlantModel::MotorPosition(m) = &sc.plant_model() else {
+        panic!("not the motor: {:?}", sc.plant_model())
     };
-    let plant = sc.plant.as_plant();
+    let plant = sc.plant();
     let (tau, k, v) = (m.tau_m, m.k_m, 3.0);
     let mut x = [0.0, 0.0];
     let h = 1e-3;
@@ -109,7 +109,7 @@ fn expression_twin_reproduces_every_column() {
             }
         }
         assert_eq!(sa.segments, sb.segments, "{ts:?}");
-        assert_eq!(a.plant.as_plant().units(), b.plant.as_plant().units());
+        assert_eq!(a.plant().units(), b.plant().units());
     }
 }
 
@@ -129,7 +129,7 @@ fn example_tracks_and_rejects_the_load() {
     assert_eq!(load[i8 - 1], 0.0);
     assert_eq!(load[i8], 0.5);
     let last = x1.len() - 1;
-    let bound = 2.0 * sc.params.eps;
+    let bound = 2.0 * sc.params().eps;
     assert!(
         (x1[last] - r[last]).abs() < bound,
         "x1 = {} vs r = {} at the horizon",

@@ -109,7 +109,7 @@ fn mass_spring_damper_runs_through_the_same_interface() {
 }
 
 fn trace_at(text: &str, rtol: f64, atol: f64) -> Trace {
-    let mut file = load(text).file;
+    let mut file = load(text).file().clone();
     file.simulation.rtol = rtol;
     file.simulation.atol = atol;
     file.simulation.output_dt = 0.01;

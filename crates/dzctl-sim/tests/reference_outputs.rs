@@ -31,7 +31,7 @@ fn scenario(file: &str, edit: impl FnOnce(&mut dzctl_sim::scenario::ScenarioFile
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../scenarios")
         .join(file);
-    let mut f = Scenario::load(&path).unwrap().file;
+    let mut f = Scenario::load(&path).unwrap().file().clone();
     edit(&mut f);
     Scenario::from_file(f).unwrap()
 }

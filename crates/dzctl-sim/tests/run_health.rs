@@ -19,7 +19,7 @@ fn file(name: &str) -> ScenarioFile {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../scenarios")
         .join(name);
-    Scenario::load(&path).unwrap().file
+    Scenario::load(&path).unwrap().file().clone()
 }
 
 fn with(name: &str, edit: impl FnOnce(&mut ScenarioFile)) -> Result<Scenario, ScenarioError> {

@@ -34,7 +34,7 @@ const TS_MIN: f64 = 5e-4;
 
 /// A paper scenario with a shorter horizon (keeps the test quick in debug builds).
 fn shortened(text: &str, horizon: f64) -> Scenario {
-    let mut file = Scenario::from_toml_str(text).unwrap().file;
+    let mut file = Scenario::from_toml_str(text).unwrap().file().clone();
     file.simulation.horizon = horizon;
     Scenario::from_file(file).unwrap()
 }
@@ -82,7 +82,7 @@ fn observed_orders(e: &[f64]) -> Vec<f64> {
 
 /// Runs the convergence study for one scenario and checks it.
 fn converges_at_first_order(sc: &Scenario) {
-    let mut file = sc.file.clone();
+    let mut file = sc.file().clone();
     file.simulation.output_dt = TS_MIN;
     let csc = Scenario::from_file(file).unwrap();
     let mut cont = Trace::new(1);
@@ -90,7 +90,7 @@ fn converges_at_first_order(sc: &Scenario) {
     let mut ex = Vec::new();
     let mut eu = Vec::new();
     for ts in TS {
-        let mut file = sc.file.clone();
+        let mut file = sc.file().clone();
         file.simulation.output_dt = ts; // a row at every sample
         let ssc = Scenario::from_file(file).unwrap();
         let mut samp = Trace::new(1);
@@ -105,7 +105,7 @@ fn converges_at_first_order(sc: &Scenario) {
     let ou = observed_orders(&eu);
     println!(
         "{}: TS = {TS:?}\n  max|x1_s − x1_c| = {}, orders {ox:.3?}\n  max|u_s − u_c|   = {}, orders {ou:.3?}",
-        sc.file.name,
+        sc.name(),
         fmt_e(&ex),
         fmt_e(&eu)
     );
@@ -147,7 +147,7 @@ fn case1_reachable_sampled_loop_converges_to_continuous() {
 /// controller before sub-steps were introduced).
 fn options(sc: &Scenario, substep: Option<u32>) -> Options {
     let base = Options {
-        manual_filters: match sc.file.controller.start {
+        manual_filters: match sc.controller_spec().start {
             StartPolicy::Bumpless => FilterPolicy::Hold,
             StartPolicy::FromT0 => FilterPolicy::Run,
         },
@@ -169,22 +169,22 @@ fn options(sc: &Scenario, substep: Option<u32>) -> Options {
 /// sample. Only the controller's integration inside a sample differs between option sets.
 /// Returns the wall time spent in `Controller::step` and the number of samples.
 fn run_with(sc: &Scenario, ts: f64, opts: Options, sink: &mut dyn Sink) -> (f64, usize) {
-    assert!(sc.file.sensor.noise_std == 0.0, "the replica adds no noise");
-    let plant = sc.plant.as_plant();
-    let p = sc.params;
+    assert!(sc.sensor().noise_std == 0.0, "the replica adds no noise");
+    let plant = sc.plant();
+    let p = *sc.params();
     let n = plant.dim();
     let t_close = sc.t_close();
     let mode = if t_close > 0.0 {
         Mode::Manual {
-            u: sc.file.open_loop.u,
+            u: sc.open_loop().u,
         }
     } else {
         Mode::Auto
     };
-    let mut ctrl = Controller::new(p, sc.init, mode, opts).unwrap();
+    let mut ctrl = Controller::new(p, *sc.init(), mode, opts).unwrap();
     let mut x = plant.initial_state();
-    let samples = (sc.file.simulation.horizon / ts + 1e-9).floor() as usize;
-    let sub = ((ts / sc.file.simulation.plant_max_step).ceil() as usize).max(1);
+    let samples = (sc.simulation().horizon / ts + 1e-9).floor() as usize;
+    let sub = ((ts / sc.simulation().plant_max_step).ceil() as usize).max(1);
     let hp = ts / sub as f64;
     let mut busy = 0.0;
     sink.begin(&Columns::new(plant, &PaperController::new(sc)));
@@ -193,12 +193,12 @@ fn run_with(sc: &Scenario, ts: f64, opts: Options, sink: &mut dyn Sink) -> (f64,
         if t >= t_close - 1e-12 && matches!(ctrl.mode(), Mode::Manual { .. }) {
             ctrl.set_mode(Mode::Auto).unwrap();
         }
-        let r = sc.file.command.eval(t);
+        let r = sc.command().eval(t);
         let known = plant.known(t, &x[..n]);
         let clock = Instant::now();
         let out = ctrl.step(x[0], r, known, if k == 0 { 0.0 } else { ts });
         busy += clock.elapsed().as_secs_f64();
-        assert!(out.fault.is_none(), "{} TS = {ts}: fault", sc.file.name);
+        assert!(out.fault.is_none(), "{} TS = {ts}: fault", sc.name());
         let u = out.u();
         let (d1, d2) = true_deltas(plant, t, &x[..n], u, p.a_2, p.b_m);
         sink.record(&Row {
@@ -233,7 +233,7 @@ fn metrics_of(sc: &Scenario, f: impl FnOnce(&mut MetricsAccumulator)) -> Metrics
 /// Sub-steps per sample with the default options: `ceil(TS / (10·τ_T1))`, between 1 and 64.
 fn default_substeps(sc: &Scenario, ts: f64) -> u32 {
     let o = Options::default();
-    let n = (ts / (10.0 * sc.params.tau_t1)).ceil();
+    let n = (ts / (10.0 * sc.params().tau_t1)).ceil();
     (n.max(1.0) as u32).min(o.max_substeps)
 }
 
@@ -253,7 +253,7 @@ fn experiment_hold_or_integration() {
     let mut cost = Vec::new();
     for text in [CASE1, CASE1R, CASE2] {
         let base = Scenario::from_toml_str(text).unwrap();
-        let eps = base.params.eps;
+        let eps = base.params().eps;
         let cell = |m: &Metrics| {
             format!(
                 "{:.2} / {:.2}",
@@ -262,12 +262,12 @@ fn experiment_hold_or_integration() {
             )
         };
         for ts in [0.01, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.5] {
-            let mut file = base.file.clone();
+            let mut file = base.file().clone();
             file.simulation.sample_time = Some(ts);
             file.simulation.output_dt = ts;
             let sc = Scenario::from_file(file).unwrap();
             let n_def = default_substeps(&sc, ts);
-            let mut line = format!("| {} | {ts} | {n_def} | ", sc.file.name);
+            let mut line = format!("| {} | {ts} | {n_def} | ", sc.name());
             let m_rs = metrics_of(&sc, |acc| {
                 run_sampled(&sc, &PaperController::new(&sc), ts, acc).unwrap();
             });
@@ -277,9 +277,9 @@ fn experiment_hold_or_integration() {
                 cell(&m_rs),
                 cell(&m_def),
                 "{} TS = {ts}: the replica is not run_sampled",
-                sc.file.name
+                sc.name()
             );
-            if sc.file.name == "paper-case2" {
+            if sc.name() == "paper-case2" {
                 cost.push((ts, n_def, busy.0 / busy.1 as f64));
             }
             line += &cell(&m_rs);

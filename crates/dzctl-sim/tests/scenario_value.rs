@@ -30,7 +30,7 @@ fn integers_are_accepted_for_reals() {
     let mut v = tree();
     set(&mut v, "simulation", "horizon", toml::Value::Integer(12));
     let b = Scenario::from_value(v).unwrap();
-    assert_eq!(b.file.simulation.horizon, 12.0);
+    assert_eq!(b.simulation().horizon, 12.0);
 }
 
 #[test]

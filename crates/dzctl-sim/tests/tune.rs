@@ -62,7 +62,7 @@ fn tuned_pid_beats_its_default_on_its_cost() {
         r.start_cost
     );
     // The tuned gains, set into the scenario and measured afresh, give the reported metrics.
-    let tuned = Scenario::from_file(apply(&sc.file, ControllerName::Pid, &r.tuned)).unwrap();
+    let tuned = Scenario::from_file(apply(sc.file(), ControllerName::Pid, &r.tuned)).unwrap();
     let m = measure(&tuned, ControllerName::Pid).unwrap();
     let t = r.tuned_terms.unwrap();
     assert_eq!(m.window.ise, Some(t.ise));
@@ -80,25 +80,25 @@ fn tuned_pid_beats_its_default_on_its_cost() {
     // The fragment merged into the scenario reproduces the tuned gains.
     let merged = merge_text(MSD, &r.fragment("msd")).unwrap();
     let sc2 = Scenario::from_toml_str(&merged).unwrap();
-    let pid = sc2.file.controllers.pid.unwrap();
+    let pid = sc2.controllers().pid.clone().unwrap();
     assert_eq!(pid.k_p, r.tuned[0]);
     assert_eq!(pid.t_i, r.tuned[1]);
-    assert_eq!(pid.n_d, sc.file.controllers.pid.as_ref().unwrap().n_d);
+    assert_eq!(pid.n_d, sc.controllers().pid.as_ref().unwrap().n_d);
 }
 
 #[test]
 fn within_conditions_result_meets_theorem_2s_conditions() {
     // A start that misses k_c1·k_c2 > 1/4: the search must still return gains that meet it.
-    let mut sc = msd();
-    sc.file.controller.k_c1 = 0.1;
-    sc.file.controller.k_c2 = 0.5;
-    let sc = Scenario::from_file(sc.file).unwrap();
+    let mut f = msd().file().clone();
+    f.controller.k_c1 = 0.1;
+    f.controller.k_c2 = 0.5;
+    let sc = Scenario::from_file(f).unwrap();
     let mut o = opts(ControllerName::Paper, 8, 3);
     o.within_conditions = true;
     let r = tune(&sc, &o, &|_, _| {}).unwrap();
     for e in &r.history {
-        let t = Scenario::from_file(apply(&sc.file, ControllerName::Paper, &e.gains)).unwrap();
-        let rep = condition_report(&t.params, sc.file.controller.beta2, None);
+        let t = Scenario::from_file(apply(sc.file(), ControllerName::Paper, &e.gains)).unwrap();
+        let rep = condition_report(t.params(), sc.controller_spec().beta2, None);
         assert_eq!(
             rep.kc_product.verdict,
             Verdict::Holds,
@@ -112,8 +112,8 @@ fn within_conditions_result_meets_theorem_2s_conditions() {
             e.index
         );
     }
-    let t = Scenario::from_file(apply(&sc.file, ControllerName::Paper, &r.tuned)).unwrap();
-    assert!(condition_report(&t.params, None, None).kc_product.verdict == Verdict::Holds);
+    let t = Scenario::from_file(apply(sc.file(), ControllerName::Paper, &r.tuned)).unwrap();
+    assert!(condition_report(t.params(), None, None).kc_product.verdict == Verdict::Holds);
 }
 
 #[test]
@@ -135,7 +135,7 @@ fn bad_arguments_are_named() {
         "{e}"
     );
     // A baseline without its table.
-    let mut f = sc.file.clone();
+    let mut f = sc.file().clone();
     f.controllers.smc = None;
     let e = search_space(&f, ControllerName::Smc).unwrap_err();
     assert!(e.to_string().contains("controllers.smc"), "{e}");
@@ -164,7 +164,7 @@ high = 2.5
     let sc = msd();
     let r = tune(&sc, &opts(ControllerName::Pid, 20, 2), &|_, _| {}).unwrap();
     let starts: Vec<f64> = r.gains.iter().map(|g| g.start).collect();
-    let h = holdout(&sc.file, &sweep, 6, ControllerName::Pid, &starts, &r);
+    let h = holdout(sc.file(), &sweep, 6, ControllerName::Pid, &starts, &r);
     assert_eq!(h.runs, 6);
     assert_eq!(h.untuned.count + h.invalid, 6);
     assert_eq!(h.tuned.count + h.invalid, 6);
@@ -174,7 +174,7 @@ high = 2.5
         tuned: starts.clone(),
         ..r.clone()
     };
-    let h2 = holdout(&sc.file, &sweep, 6, ControllerName::Pid, &starts, &same);
+    let h2 = holdout(sc.file(), &sweep, 6, ControllerName::Pid, &starts, &same);
     assert_eq!(h2.tuned_better, 0);
     assert_eq!(h2.tuned.mean, h2.untuned.mean);
     // The drawn plants differ, so the untuned costs spread.

@@ -95,7 +95,7 @@ fn a_user_twin_of_a_built_in_plant_gives_its_run_bit_for_bit() {
     }
     // the sampled copy kept the user's plant
     assert!(matches!(
-        twin.with_sample_time(0.01).unwrap().plant,
+        twin.with_sample_time(0.01).unwrap().plant_model(),
         dzctl_sim::plant::PlantModel::User(_)
     ));
 }

@@ -99,10 +99,10 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
             .iter()
             .map(|r| {
                 let s = &r.timing.summary;
-                let sim = &r.sc.file.simulation;
+                let sim = &r.sc.simulation();
                 json!({
                     "file": r.file.display().to_string(),
-                    "name": r.sc.file.name,
+                    "name": r.sc.name(),
                     "controller": sim.controller,
                     "repeats": r.timing.times().len(),
                     "warmup": a.warmup,
@@ -145,8 +145,8 @@ pub fn run(a: BenchArgs) -> Result<(), CliError> {
         let s = &r.timing.summary;
         outln!(
             "{:<24} {:<10} {:>11} {:>11} {:>7} {:>9} {:>5} {:>9}",
-            r.sc.file.name,
-            r.sc.file.simulation.controller.as_str(),
+            r.sc.name(),
+            r.sc.simulation().controller.as_str(),
             fmt_time(r.timing.median()),
             fmt_time(r.timing.min()),
             s.stats.steps,

@@ -68,8 +68,8 @@ pub fn run(a: CompareArgs) -> Result<(), CliError> {
         None => crate::default_out(
             &source,
             "name",
-            &sc.file.name,
-            &format!("{}-compare", sc.file.name),
+            sc.name(),
+            &format!("{}-compare", sc.name()),
         )?,
     };
     let od = OutputDir::begin(&dir)?;
@@ -77,7 +77,7 @@ pub fn run(a: CompareArgs) -> Result<(), CliError> {
     let pb = crate::spinner();
     pb.set_message(format!(
         "{}: running {} controllers",
-        sc.file.name,
+        sc.name(),
         names.len()
     ));
     let cmp = compare(&sc, &names, od.path()).map_err(|e| match e {
@@ -95,7 +95,7 @@ pub fn run(a: CompareArgs) -> Result<(), CliError> {
     })?;
     outln!(
         "{}: compared {} controllers; wrote {}",
-        sc.file.name,
+        sc.name(),
         cmp.controllers.len(),
         dir.display()
     );

@@ -35,26 +35,26 @@ fn unit_of(label: &str) -> Option<String> {
 
 /// Scenario → FMU start values: the one place that knows the scenario's layout.
 pub fn config_from_scenario(sc: &Scenario) -> FmuConfig {
-    let plant = sc.plant.as_plant();
+    let plant = sc.plant();
     let u = plant.units();
     let x0 = plant.initial_state();
     let known = plant.known(0.0, &x0);
     let options = Options {
-        manual_filters: match sc.file.controller.start {
+        manual_filters: match sc.controller_spec().start {
             StartPolicy::Bumpless => FilterPolicy::Hold,
             StartPolicy::FromT0 => FilterPolicy::Run,
         },
         ..Options::default()
     };
     FmuConfig {
-        params: sc.params,
-        init: sc.init,
+        params: *sc.params(),
+        init: *sc.init(),
         options,
         open_loop_duration: sc.t_close(),
-        open_loop_u: sc.file.open_loop.u,
+        open_loop_u: sc.open_loop().u,
         input_starts: [
             x0[0],
-            sc.file.command.prepare().eval(0.0),
+            sc.command().prepare().eval(0.0),
             known.f_1a,
             known.f_1b,
             known.f_2c,
@@ -67,7 +67,7 @@ pub fn config_from_scenario(sc: &Scenario) -> FmuConfig {
         },
         description: format!(
             "dzctl sampled-data controller (Rincon, Restrepo & Hoyos 2021), start values from scenario {}",
-            sc.file.name
+            sc.name()
         ),
     }
 }
@@ -101,7 +101,7 @@ pub fn run(a: ExportFmuArgs) -> Result<(), CliError> {
     })?;
     outln!(
         "{}: wrote FMI 2.0 co-simulation FMU {} (model {name}, binary {})",
-        sc.file.name,
+        sc.name(),
         a.out.display(),
         binary.display()
     );

@@ -167,7 +167,7 @@ fn cmd_run(
         .map_err(|e| output::pipeline_error(&source, &e))?;
     let dir = match out {
         Some(d) => d,
-        None => default_out(&source, "name", &sc.file.name, &sc.file.name)?,
+        None => default_out(&source, "name", sc.name(), sc.name())?,
     };
     let od = OutputDir::begin(&dir)?;
     warn_stale(&od);
@@ -187,7 +187,7 @@ fn cmd_run(
             outln!(
                 "{} ({}): IAE {}, ISE {}, max |e| {}, TV(u) {}; claims of Theorems 1–2 not \
                  applicable; wrote {} files to {}",
-                sc.file.name,
+                sc.name(),
                 r.name,
                 f(r.window.iae),
                 f(r.window.ise),
@@ -200,7 +200,7 @@ fn cmd_run(
         _ => {
             outln!(
                 "{}: {} of {} claims hold; wrote {} files to {}",
-                sc.file.name,
+                sc.name(),
                 w.report.holding(),
                 w.report.claims.len(),
                 w.files.len(),
@@ -240,7 +240,7 @@ fn cmd_run(
 fn cmd_check(scenario: PathBuf) -> Result<(), CliError> {
     let sc = load(&scenario)?;
     outln!("{}: valid", scenario.display());
-    let chosen = sc.file.simulation.controller;
+    let chosen = sc.simulation().controller;
     if chosen != dzctl_sim::controller::ControllerName::Paper {
         outln!(
             "controller: {chosen} (simulation.controller); the conditions below are those of the \
@@ -248,9 +248,9 @@ fn cmd_check(scenario: PathBuf) -> Result<(), CliError> {
         );
     }
     let report = dzctl_core::condition_report(
-        &sc.params,
-        sc.file.controller.beta2,
-        sc.plant.as_plant().neg_f1a_range(),
+        sc.params(),
+        sc.controller_spec().beta2,
+        sc.plant().neg_f1a_range(),
     );
     outln!("sufficient conditions (informative; the run does not depend on them):");
     for c in report.all() {

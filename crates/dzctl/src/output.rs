@@ -30,7 +30,7 @@ pub fn run_and_write(
     dir: &Path,
     progress: &dyn Fn(&str),
 ) -> Result<Outcome, CliError> {
-    let name = &sc.file.name;
+    let name = &sc.name();
     run_into(sc, dir, &Options::default(), &|stage| match stage {
         Stage::Plotting => progress(&format!("{name}: plotting")),
         _ => progress(&format!("{name}: simulating")),

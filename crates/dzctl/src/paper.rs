@@ -46,9 +46,9 @@ pub fn reproduce(out: &Path) -> Result<(), CliError> {
             e.file = Some(source.clone());
             CliError::Input(e.to_string())
         })?;
-        dzctl_sim::outdir::check_name(&sc.file.name)
+        dzctl_sim::outdir::check_name(sc.name())
             .map_err(|why| CliError::Input(format!("{source}: name: {why}")))?;
-        let dir = out.join(&sc.file.name);
+        let dir = out.join(sc.name());
         let od = OutputDir::begin(&dir)?;
         pb.suspend(|| crate::warn_stale(&od));
         let w = run_and_write(&sc, &source, od.path(), &|m| pb.set_message(m.to_string()))?;
@@ -63,15 +63,15 @@ pub fn reproduce(out: &Path) -> Result<(), CliError> {
         let _ = writeln!(
             index,
             "| [{}]({}/claims.md) | {what} | {} of {} |",
-            sc.file.name,
-            sc.file.name,
+            sc.name(),
+            sc.name(),
             w.report.holding(),
             w.report.claims.len()
         );
         pb.suspend(|| {
             outln!(
                 "{}: {} of {} claims hold -> {}",
-                sc.file.name,
+                sc.name(),
                 w.report.holding(),
                 w.report.claims.len(),
                 dir.display()

@@ -82,11 +82,11 @@ pub fn run_study(a: &StudyArgs) -> Result<Vec<PathBuf>, CliError> {
     let trace_ts =
         check_sample_times(&a.trace_ts, &scenarios).map_err(|e| flag_error("--trace-ts", &e))?;
     for (path, sc) in &scenarios {
-        dzctl_sim::outdir::check_name(&sc.file.name).map_err(|why| {
+        dzctl_sim::outdir::check_name(sc.name()).map_err(|why| {
             CliError::Input(format!(
                 "{}: name: `{}` cannot name the traces file: it {why}",
                 path.display(),
-                sc.file.name.escape_debug()
+                sc.name().escape_debug()
             ))
         })?;
     }
@@ -97,7 +97,7 @@ pub fn run_study(a: &StudyArgs) -> Result<Vec<PathBuf>, CliError> {
     let mut studies = Vec::new();
     let mut files = Vec::new();
     for (path, sc) in &scenarios {
-        let name = &sc.file.name;
+        let name = &sc.name();
         let st = study_scenario(sc, &ts, &|t| match t {
             None => pb.set_message(format!("{name}: continuous reference")),
             Some(t) => pb.set_message(format!("{name}: TS = {t}")),

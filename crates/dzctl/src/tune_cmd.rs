@@ -77,7 +77,7 @@ fn run_one(
         opts.budget,
         format!(
             "{} {}{}",
-            sc.file.name,
+            sc.name(),
             opts.controller,
             if opts.within_conditions {
                 " (within conditions)"
@@ -145,8 +145,8 @@ pub fn run(a: TuneArgs) -> Result<(), CliError> {
         None => crate::default_out(
             &source,
             "name",
-            &sc.file.name,
-            &format!("{}-tune-{controller}", sc.file.name),
+            sc.name(),
+            &format!("{}-tune-{controller}", sc.name()),
         )?,
     };
     let od = OutputDir::begin(&dir)?;
@@ -170,7 +170,7 @@ pub fn run(a: TuneArgs) -> Result<(), CliError> {
             ));
             let starts: Vec<f64> = result.gains.iter().map(|g| g.start).collect();
             let h = dzctl_sim::tune::holdout(
-                &sc.file,
+                sc.file(),
                 sw,
                 a.holdout_runs,
                 controller,
@@ -194,7 +194,7 @@ pub fn run(a: TuneArgs) -> Result<(), CliError> {
     let result = &report.result;
     outln!(
         "{}: tuned {controller} ({} cost, {} evaluations, {}): cost {:.4} -> {:.4}; wrote {}",
-        sc.file.name,
+        sc.name(),
         cost.name(),
         result.evaluations,
         result.stopped,

@@ -34,12 +34,12 @@ impl AdrcSpec {
         adrc::Params {
             omega_o: self.omega_o,
             omega_c: self.omega_c,
-            a_m: self.a_m.unwrap_or(sc.params.a_m),
-            b_m: self.b_m.unwrap_or(sc.params.b_m),
+            a_m: self.a_m.unwrap_or(sc.params().a_m),
+            b_m: self.b_m.unwrap_or(sc.params().b_m),
             b0: self.b0,
-            f1a_floor: self.f1a_floor.unwrap_or(sc.params.f1a_floor),
-            u_min: sc.params.u_min,
-            u_max: sc.params.u_max,
+            f1a_floor: self.f1a_floor.unwrap_or(sc.params().f1a_floor),
+            u_min: sc.params().u_min,
+            u_max: sc.params().u_max,
         }
     }
 }

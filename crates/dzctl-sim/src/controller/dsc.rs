@@ -47,7 +47,7 @@ impl DscSpec {
     /// The core parameters, with the scenario's defaults and limits.
     #[must_use]
     pub fn params(&self, sc: &Scenario) -> dsc::Params {
-        let q = &sc.params;
+        let q = sc.params();
         dsc::Params {
             k_o: self.k_o.unwrap_or(q.k_o),
             a_2: self.a_2.unwrap_or(q.a_2),
@@ -74,7 +74,7 @@ impl ControllerTable for DscSpec {
     /// An invalid field, named `controllers.dsc.FIELD`.
     fn build(&self, sc: &Scenario) -> Result<Box<dyn SimController>, ScenarioError> {
         let p = self.params(sc);
-        let i = &sc.init;
+        let i = sc.init();
         let x0 = [
             i.x1_hat,
             i.x2_hat,

@@ -310,11 +310,11 @@ impl<L: Law<N>, const N: usize> SampledFace for BaselineSampled<L, N> {
 /// The measurement and input at the start: the plant's `x1(t0)`, its known terms, the command
 /// `r(t0)` and the start input ([`start_input`]).
 pub(crate) fn start_point(sc: &Scenario) -> (f64, KnownTerms, f64, f64) {
-    let plant = sc.plant.as_plant();
+    let plant = sc.plant();
     let x = plant.initial_state();
     let y0 = x[0];
     let known = plant.known(0.0, &x[..plant.dim()]);
-    let r0 = sc.file.command.prepare().eval(0.0);
+    let r0 = sc.command().prepare().eval(0.0);
     (y0, known, r0, start_input(sc))
 }
 
@@ -325,16 +325,16 @@ pub(crate) fn start_point(sc: &Scenario) -> (f64, KnownTerms, f64, f64) {
 #[must_use]
 pub fn start_input(sc: &Scenario) -> f64 {
     if sc.t_close() > 0.0 {
-        sc.file.open_loop.u
+        sc.open_loop().u
     } else {
-        0.0_f64.clamp(sc.params.u_min, sc.params.u_max)
+        0.0_f64.clamp(sc.params().u_min, sc.params().u_max)
     }
 }
 
 /// The filter policy in manual mode that the scenario's start policy asks for.
 #[must_use]
 pub fn manual_filters(sc: &Scenario) -> FilterPolicy {
-    match sc.file.controller.start {
+    match sc.controller_spec().start {
         StartPolicy::Bumpless => FilterPolicy::Hold,
         StartPolicy::FromT0 => FilterPolicy::Run,
     }
@@ -533,7 +533,7 @@ macro_rules! controllers {
             sc: &Scenario,
             name: ControllerName,
         ) -> Result<Box<dyn SimController>, ScenarioError> {
-            let specs = &sc.file.controllers;
+            let specs = &sc.controllers();
             let missing = || ScenarioError {
                 file: None,
                 field: format!("controllers.{name}"),

@@ -114,9 +114,9 @@ impl PaperController {
     #[must_use]
     pub fn new(sc: &Scenario) -> Self {
         Self {
-            params: sc.params,
-            init: sc.init,
-            rest: sc.file.controller.bumpless_rest.core(),
+            params: *sc.params(),
+            init: *sc.init(),
+            rest: sc.controller_spec().bumpless_rest.core(),
         }
     }
 }

@@ -77,8 +77,8 @@ impl PidSpec {
                 AntiWindupName::ConditionalIntegration => AntiWindup::ConditionalIntegration,
                 AntiWindupName::None => AntiWindup::None,
             },
-            u_min: sc.params.u_min,
-            u_max: sc.params.u_max,
+            u_min: sc.params().u_min,
+            u_max: sc.params().u_max,
         }
     }
 }

@@ -235,9 +235,9 @@ fn staircase(t: &[f64], v: &[f64]) -> (Vec<f64>, Vec<f64>) {
 /// # Errors
 /// A refused variant, a failed run, or a trace without a column the panels need.
 pub fn trace_figure(sc: &Scenario, ts_list: &[f64]) -> Result<Figure, StudyError> {
-    let plant = sc.plant.as_plant();
+    let plant = sc.plant();
     let units = plant.units();
-    let eps = sc.params.eps;
+    let eps = sc.params().eps;
     let mut runs: Vec<(String, Trace)> = Vec::new();
     let mut variants = vec![None];
     variants.extend(ts_list.iter().map(|&t| Some(t)));
@@ -245,7 +245,7 @@ pub fn trace_figure(sc: &Scenario, ts_list: &[f64]) -> Result<Figure, StudyError
         let (vsc, _) = variant(sc, v)?;
         let mut trace = Trace::new(1);
         run_scenario(&vsc, &mut trace).map_err(|source| StudyError::Run {
-            scenario: sc.file.name.clone(),
+            scenario: sc.name().to_string(),
             ts: v,
             source,
         })?;
@@ -260,7 +260,7 @@ pub fn trace_figure(sc: &Scenario, ts_list: &[f64]) -> Result<Figure, StudyError
             .map(<[f64]>::to_vec)
             .ok_or_else(|| StudyError::MissingColumn(n.to_string()))
     };
-    let range = (sc.t_close(), sc.file.simulation.horizon);
+    let range = (sc.t_close(), sc.simulation().horizon);
     let xu = unit_of(units.x1, "x1 unit");
     let paper = runs
         .first()
@@ -389,7 +389,7 @@ pub fn trace_figure(sc: &Scenario, ts_list: &[f64]) -> Result<Figure, StudyError
     Ok(Figure {
         title: format!(
             "{}: sampled-data runs against the continuous loop",
-            sc.file.name
+            sc.name()
         ),
         panels,
         columns: 2,

@@ -229,7 +229,7 @@ pub fn check_sample_times(
             return Err(SampleTimeError::NotPositive { ts });
         }
         for (path, sc) in scenarios {
-            let horizon = sc.file.simulation.horizon;
+            let horizon = sc.simulation().horizon;
             if ts > horizon {
                 return Err(SampleTimeError::BeyondHorizon {
                     ts,
@@ -255,7 +255,7 @@ pub fn check_sample_times(
 /// The scenario as run for the study: continuous (`None`) or sampled every `ts`, with a row at
 /// every controller sample so that the metrics see every held value of u.
 pub(crate) fn variant(base: &Scenario, ts: Option<f64>) -> Result<(Scenario, bool), StudyError> {
-    let mut file = base.file.clone();
+    let mut file = base.file().clone();
     let mut noise_removed = false;
     match ts {
         Some(ts) => {
@@ -271,7 +271,7 @@ pub(crate) fn variant(base: &Scenario, ts: Option<f64>) -> Result<(Scenario, boo
         }
     }
     let sc = Scenario::from_file(file).map_err(|source| StudyError::Scenario {
-        scenario: base.file.name.clone(),
+        scenario: base.name().to_string(),
         source,
     })?;
     Ok((sc, noise_removed))
@@ -281,17 +281,17 @@ pub(crate) fn variant(base: &Scenario, ts: Option<f64>) -> Result<(Scenario, boo
 /// claims.
 fn measure(sc: &Scenario) -> Result<StudyRow, StudyError> {
     let run_err = |source| StudyError::Run {
-        scenario: sc.file.name.clone(),
-        ts: sc.file.simulation.sample_time,
+        scenario: sc.name().to_string(),
+        ts: sc.simulation().sample_time,
         source,
     };
-    let ctrl = controller::build(sc, sc.file.simulation.controller)
+    let ctrl = controller::build(sc, sc.simulation().controller)
         .map_err(|e| run_err(RunError::Scenario(e)))?;
     let mut acc = MetricsAccumulator::new(metrics_config(sc));
     let summary = run_controller(sc, ctrl.as_ref(), &mut acc).map_err(run_err)?;
     let report = claims::judge(sc, ctrl.as_ref(), &acc.finish());
     Ok(StudyRow {
-        ts: sc.file.simulation.sample_time,
+        ts: sc.simulation().sample_time,
         holding: report
             .claims
             .iter()
@@ -324,8 +324,8 @@ fn measure(sc: &Scenario) -> Result<StudyRow, StudyError> {
 #[must_use]
 pub fn judge(sc: &Scenario, reference: &Metrics, row: &StudyRow) -> Vec<String> {
     let m = &row.metrics;
-    let eps = sc.params.eps;
-    let cl = &sc.file.claims;
+    let eps = sc.params().eps;
+    let cl = &sc.claims_spec();
     let edge = eps * (1.0 + cl.band_slack);
     let mut why = Vec::new();
     if m.nonfinite_rows > 0 || row.faults > 0 {
@@ -380,7 +380,7 @@ pub fn study_scenario(
     ts_list: &[f64],
     progress: &dyn Fn(Option<f64>),
 ) -> Result<ScenarioStudy, StudyError> {
-    let name = &sc.file.name;
+    let name = &sc.name();
     progress(None);
     let (rsc, noise_removed) = variant(sc, None)?;
     let reference = measure(&rsc)?;
@@ -393,14 +393,14 @@ pub fn study_scenario(
         rows.push(row);
     }
     Ok(ScenarioStudy {
-        name: name.clone(),
-        description: sc.file.description.clone(),
-        eps: sc.params.eps,
-        t_settled: sc.t_close() + sc.file.claims.settle_time,
-        horizon: sc.file.simulation.horizon,
-        unit: time_unit(sc.plant.as_plant().units().time),
-        x1_unit: unit_of(sc.plant.as_plant().units().x1, "x1 unit"),
-        u_unit: unit_of(sc.plant.as_plant().units().u, "u unit"),
+        name: name.to_string(),
+        description: sc.description().to_string(),
+        eps: sc.params().eps,
+        t_settled: sc.t_close() + sc.claims_spec().settle_time,
+        horizon: sc.simulation().horizon,
+        unit: time_unit(sc.plant().units().time),
+        x1_unit: unit_of(sc.plant().units().x1, "x1 unit"),
+        u_unit: unit_of(sc.plant().units().u, "u unit"),
         reference_without_noise: noise_removed,
         rows,
     })
@@ -476,7 +476,7 @@ pub fn write_traces(
     let fig = trace_figure(sc, ts_list)?;
     let mut files = Vec::new();
     for ext in ["png", "svg"] {
-        let path = dir.join(format!("traces-{}.{ext}", sc.file.name));
+        let path = dir.join(format!("traces-{}.{ext}", sc.name()));
         render_figure(&fig, &path, (1400, 1000))?;
         files.push(path);
     }
@@ -510,7 +510,7 @@ mod tests {
     fn breaking_is_judged_against_the_reference() {
         let sc = Scenario::from_toml_str(include_str!("../../../../scenarios/paper-case2.toml"))
             .unwrap();
-        let eps = sc.params.eps;
+        let eps = sc.params().eps;
         let inside = row(0.0, |m| {
             m.max_abs_e1_settled = 0.2 * eps;
             m.max_abs_x1_bar = 0.01 * eps;

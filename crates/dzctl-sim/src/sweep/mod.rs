@@ -325,7 +325,7 @@ fn simulate(
     keep_trace: bool,
 ) -> Result<(ClaimsReport, Option<Trace>), SweepError> {
     let caught = catch_unwind(AssertUnwindSafe(|| {
-        let ctrl = controller::build(sc, sc.file.simulation.controller).map_err(RunError::from)?;
+        let ctrl = controller::build(sc, sc.simulation().controller).map_err(RunError::from)?;
         let rec = Record {
             trace_every: keep_trace.then_some(1),
             ..Record::default()

@@ -379,7 +379,7 @@ impl Sweep {
             source: Boxed::new(source),
         })?;
         let mut base_value =
-            Value::try_from(&base0.file).map_err(|e| path_err("base")(FieldError::from(e)))?;
+            Value::try_from(base0.file()).map_err(|e| path_err("base")(FieldError::from(e)))?;
 
         // fixed overrides
         let mut fixed: Vec<(String, Value)> = Vec::new();

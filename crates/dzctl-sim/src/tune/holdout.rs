@@ -49,11 +49,11 @@ pub fn holdout(
     let pairs: Vec<Option<(f64, bool, f64, bool)>> = (0..runs)
         .into_par_iter()
         .map(|i| {
-            let mut file = sweep.scenario(&sweep.draw(i)).ok()?.file;
+            let mut file = sweep.scenario(&sweep.draw(i)).ok()?.file().clone();
             file.controllers = base.controllers.clone();
             let sc = Scenario::from_file(file).ok()?;
-            let (cu, fu, _) = evaluate(&sc.file, name, r.cost, &r.normalisers, untuned);
-            let (ct, ft, _) = evaluate(&sc.file, name, r.cost, &r.normalisers, &r.tuned);
+            let (cu, fu, _) = evaluate(sc.file(), name, r.cost, &r.normalisers, untuned);
+            let (ct, ft, _) = evaluate(sc.file(), name, r.cost, &r.normalisers, &r.tuned);
             Some((cu, fu.is_some(), ct, ft.is_some()))
         })
         .collect();

@@ -756,7 +756,7 @@ pub fn check(sc: &Scenario, opts: &TuneOptions) -> Result<Vec<Gain>, TuneError> 
             ),
         });
     }
-    let gains = search_space(&sc.file, name)?;
+    let gains = search_space(sc.file(), name)?;
     let n = gains.len();
     if opts.budget > MAX_BUDGET {
         return Err(TuneError::Argument {
@@ -793,7 +793,7 @@ pub fn tune(
     progress: &(dyn Fn(usize, f64) + Sync),
 ) -> Result<TuneResult, TuneError> {
     let name = opts.controller;
-    let file = &sc.file;
+    let file = sc.file();
     let mut gains = check(sc, opts)?;
     let n = gains.len();
     let conditions = opts.within_conditions.then(|| Conditions::of(file));

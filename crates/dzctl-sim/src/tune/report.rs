@@ -64,11 +64,11 @@ impl TuneReport {
         let name = ControllerName::parse(result.controller);
         let within = result.conditions.is_some();
         let conditions_on_result = name.filter(|_| within).map(|name| {
-            let tuned = super::apply(&sc.file, name, &result.tuned);
+            let tuned = super::apply(sc.file(), name, &result.tuned);
             match Scenario::from_file(tuned) {
                 Ok(t) => {
                     let rep =
-                        dzctl_core::condition_report(&t.params, sc.file.controller.beta2, None);
+                        dzctl_core::condition_report(t.params(), sc.controller_spec().beta2, None);
                     rep.all()
                         .iter()
                         .take(2)
@@ -84,7 +84,7 @@ impl TuneReport {
             }
         });
         Self {
-            scenario: sc.file.name.clone(),
+            scenario: sc.name().to_string(),
             cost_of_conditions: unconstrained
                 .as_ref()
                 .map(|u| result.tuned_cost - u.tuned_cost),
