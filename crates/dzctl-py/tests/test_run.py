@@ -132,6 +132,25 @@ def test_sample_time_runs_the_sampled_controller(root, cli, tmp_path):
     assert np.all(np.isfinite(u)) and u.min() >= 0.0 and u.max() <= 0.2
 
 
+def test_a_baseline_runs_through_the_same_pipeline(root, cli, tmp_path):
+    msd = "scenarios/mass-spring-damper.toml"
+    r = dzctl.run(root / msd, controller="pid")
+    assert r.columns[:7] == ["t", "x1", "x2", "y", "r", "u_nc", "u"]
+    assert "x1_hat" not in r.columns
+    assert all(c["status"] == "not_applicable" for c in r.claims)
+    cli("run", msd, "--controller", "pid", "--out", str(tmp_path / "cli"))
+    cols, names = read_csv(tmp_path / "cli" / "timeseries.csv")
+    assert r.columns == names
+    for n in names:
+        assert same_bits(r.timeseries[n], cols[n]), n
+    files = {Path(f).name for f in r.write(tmp_path / "py")}
+    assert {"timeseries.csv", "overlay.png", "result.json", "claims.json"} <= files
+    for name in ["timeseries.csv", "result.json", "claims.json", "overlay.svg"]:
+        assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes(), name
+    with pytest.raises(dzctl.ScenarioError, match="unknown controller `pd`"):
+        dzctl.run(root / msd, controller="pd")
+
+
 def test_to_pandas(case2):
     pd = pytest.importorskip("pandas")
     df = case2.to_pandas()

@@ -211,12 +211,10 @@ fn each_baseline_tracks_case2() {
 fn baselines_sampled_face_follows_the_continuous_one() {
     let sc = Scenario::from_toml_str(MSD).unwrap();
     let sd = sc.with_sample_time(0.001).unwrap();
-    for name in [
-        ControllerName::Pid,
-        ControllerName::Adrc,
-        ControllerName::Smc,
-        ControllerName::Dsc,
-    ] {
+    for &name in ControllerName::ALL
+        .iter()
+        .filter(|c| **c != ControllerName::Paper)
+    {
         let c = build(&sc, name).unwrap();
         let mut a = Trace::new(1);
         run_controller(&sc, c.as_ref(), &mut a).unwrap();
