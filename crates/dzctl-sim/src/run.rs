@@ -120,8 +120,8 @@ struct LoopOde<'a> {
     t_hi: f64,
 }
 
-/// Most own signals of a controller (the paper's has 12, the DSC ablation 16).
-const MAX_OWN: usize = 32;
+/// Most own signals of a controller.
+const MAX_OWN: usize = controller::MAX_OWN_SIGNALS;
 
 impl LoopOde<'_> {
     /// The time of the inputs (`min(t, b⁻)`) and the time of the plant (that, clamped to the
@@ -162,10 +162,16 @@ impl OdeSystem for LoopOde<'_> {
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
         // inside the segment for a plant that jumps at its ends (identity otherwise)
         let (t, tp) = self.times(t);
-        let mut own = [0.0; MAX_OWN];
         let (plant_dy, ctrl_dy) = dy.split_at_mut(self.n);
-        let (core, _) = self.eval(t, tp, y, ctrl_dy, &mut own);
-        self.plant.derivative(tp, &y[..self.n], core.u, plant_dy);
+        let inputs = Inputs {
+            x1: y[0],
+            r: self.cmd.eval(t),
+            known: self.plant.known(tp, &y[..self.n]),
+        };
+        let u = self
+            .ctrl
+            .derivative(&y[self.n..self.n + self.nc], &inputs, self.drive, ctrl_dy);
+        self.plant.derivative(tp, &y[..self.n], u, plant_dy);
     }
 }
 
@@ -282,6 +288,16 @@ impl Emitter<'_> {
             faults: row.faults,
             faulty: row.faulty,
         });
+        // the common case first: everything finite
+        let finite = x.iter().all(|v| v.is_finite())
+            && u.is_finite()
+            && (row.faulty
+                || (row.own.iter().all(|v| v.is_finite())
+                    && row.core.u_nc.is_finite()
+                    && row.core.y_d.is_none_or(f64::is_finite)));
+        if finite {
+            return Ok(());
+        }
         let bad = plant_nonfinite(x).or_else(|| {
             let u = [("u", u)].into_iter();
             if row.faulty {

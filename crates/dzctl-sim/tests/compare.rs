@@ -334,3 +334,51 @@ fn noise_inside_the_dead_zones_barely_moves_the_paper_controller() {
         );
     }
 }
+
+/// The right-hand side a run integrates (`SimController::derivative`, without the signals) is
+/// the continuous face's derivative and input bit for bit, for every controller, in manual and
+/// automatic mode, at the start and at perturbed states.
+#[test]
+fn derivative_is_the_continuous_face_without_its_signals() {
+    use dzctl_core::{Drive, FilterPolicy, Inputs, KnownTerms};
+    for text in [CASE2, MSD] {
+        let sc = Scenario::from_toml_str(text).unwrap();
+        for &name in ControllerName::ALL {
+            let c = build(&sc, name).unwrap();
+            let x0 = c.initial_state();
+            for k in 0..20 {
+                let x: Vec<f64> = x0
+                    .iter()
+                    .enumerate()
+                    .map(|(i, v)| v + 1e-3 * f64::from(k) * (1.0 + i as f64).sin())
+                    .collect();
+                let inp = Inputs {
+                    x1: x0.first().copied().unwrap_or(0.0) + 1e-3 * f64::from(k),
+                    r: 0.02 + 1e-3 * f64::from(k),
+                    known: KnownTerms {
+                        f_1a: -1.2,
+                        f_1b: 0.01 * f64::from(k),
+                        f_2c: 0.0,
+                    },
+                };
+                for drive in [
+                    Drive::Auto,
+                    Drive::Manual {
+                        u: 0.001,
+                        filters: FilterPolicy::Run,
+                    },
+                ] {
+                    let mut dx_a = vec![0.0; x.len()];
+                    let mut dx_b = vec![0.0; x.len()];
+                    let mut own = [0.0; dzctl_sim::controller::MAX_OWN_SIGNALS];
+                    let core = c.evaluate(&x, &inp, drive, &mut dx_a, &mut own);
+                    let u = c.derivative(&x, &inp, drive, &mut dx_b);
+                    assert_eq!(u.to_bits(), core.u.to_bits(), "{name}");
+                    for (a, b) in dx_a.iter().zip(&dx_b) {
+                        assert_eq!(a.to_bits(), b.to_bits(), "{name}");
+                    }
+                }
+            }
+        }
+    }
+}

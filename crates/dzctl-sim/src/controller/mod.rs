@@ -119,6 +119,14 @@ pub trait SimController: Send + Sync {
         dx: &mut [f64],
         own: &mut [f64],
     ) -> CoreSignals;
+    /// The continuous face without the signals (the integrator's right-hand side): writes the
+    /// states' derivative into `dx` and returns the applied input `u`. The default calls
+    /// [`SimController::evaluate`]; a controller whose signals cost something to write
+    /// overrides it.
+    fn derivative(&self, x: &[f64], inp: &Inputs, drive: Drive, dx: &mut [f64]) -> f64 {
+        let mut own = [0.0; MAX_OWN_SIGNALS];
+        self.evaluate(x, inp, drive, dx, &mut own).u
+    }
     /// Restarts the controller's own filters at the loop's closure, the input having been `u`.
     fn start_bumpless(&self, x: &mut [f64], inp: &Inputs, u: f64);
     /// The sampled face, starting from [`SimController::initial_state`] in `mode`, with its
@@ -132,6 +140,9 @@ pub trait SimController: Send + Sync {
         manual_filters: FilterPolicy,
     ) -> Result<Box<dyn SampledFace>, ParamError>;
 }
+
+/// Most own signals of a controller (the paper's has 12, the DSC ablation 16).
+pub const MAX_OWN_SIGNALS: usize = 32;
 
 /// A baseline of `dzctl_core::baseline` as a [`SimController`].
 #[derive(Clone, Debug)]
@@ -252,6 +263,13 @@ where
         let (d, s) = L::evaluate(&self.params, &xs, inp, drive);
         dx[..N].copy_from_slice(&d);
         split_signals(&s, self.y_d_index, own)
+    }
+    fn derivative(&self, x: &[f64], inp: &Inputs, drive: Drive, dx: &mut [f64]) -> f64 {
+        let mut xs = [0.0; N];
+        xs.copy_from_slice(&x[..N]);
+        let (d, s) = L::evaluate(&self.params, &xs, inp, drive);
+        dx[..N].copy_from_slice(&d);
+        s.u()
     }
     fn start_bumpless(&self, x: &mut [f64], inp: &Inputs, u: f64) {
         let mut xs = [0.0; N];

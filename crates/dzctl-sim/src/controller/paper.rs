@@ -170,6 +170,13 @@ impl SimController for PaperController {
         write_own(&s, own);
         core(&s)
     }
+    fn derivative(&self, x: &[f64], inp: &Inputs, drive: Drive, dx: &mut [f64]) -> f64 {
+        let mut a = [0.0; N_STATES];
+        a.copy_from_slice(&x[..N_STATES]);
+        let (d, s) = LoopState::from_array(&a).evaluate(&self.params, inp, drive);
+        dx[..N_STATES].copy_from_slice(&d.to_array());
+        s.u
+    }
     fn start_bumpless(&self, x: &mut [f64], inp: &Inputs, _u: f64) {
         let mut a = [0.0; N_STATES];
         a.copy_from_slice(&x[..N_STATES]);
