@@ -83,6 +83,7 @@ pub fn sweep_fn(
         shard,
         threads,
         trace_dir: None,
+        setup: None,
     };
     let records = py
         .detach(|| execute(&sw, &opts, &|| {}))

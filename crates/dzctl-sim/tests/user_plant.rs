@@ -187,3 +187,105 @@ fn the_example_runs_its_plant_and_its_controller_through_the_pipeline() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A sweep runs a library user's plant and controller through its draws (`sweep::RunSetup`):
+/// with the twin of the built-in mass–spring–damper its records are the built-in sweep's bit for
+/// bit, and with the example's filtered PD every run finishes, its claims not applicable.
+#[test]
+fn a_sweep_runs_a_users_plant_and_controller() {
+    use dzctl_sim::controller::SimController;
+    use dzctl_sim::scenario::ScenarioError;
+    use dzctl_sim::sweep::{execute, Draw, ExecOptions, Outcome, RunSetup, Sweep};
+
+    struct TwinPlant(std::sync::atomic::AtomicUsize);
+    impl RunSetup for TwinPlant {
+        fn scenario(&self, _draw: &Draw, drawn: Scenario) -> Result<Scenario, ScenarioError> {
+            self.0.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            drawn.with_plant(Twin {
+                disturbance: Signal::Sine {
+                    offset: 0.0,
+                    amplitude: 0.2,
+                    period: 5.0,
+                    phase: 0.0,
+                },
+            })
+        }
+    }
+    struct OwnPd;
+    impl RunSetup for OwnPd {
+        fn controller(&self, sc: &Scenario) -> Result<Box<dyn SimController>, ScenarioError> {
+            Ok(Box::new(own_plant::FilteredPd {
+                k_p: 20.0,
+                k_d: 6.0,
+                tau: 0.02,
+                u_min: sc.params().u_min,
+                u_max: sc.params().u_max,
+            }))
+        }
+    }
+
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let text = r#"
+        name = "msd-gain"
+        base = "mass-spring-damper.toml"
+        runs = 6
+        seed = 3
+        [[vary]]
+        field = "controller.k_c1"
+        dist = "uniform"
+        low = 1.0
+        high = 4.0
+    "#;
+    let sw = Sweep::from_toml_str(text, &dir, "msd-gain").unwrap();
+    let built_in = execute(&sw, &ExecOptions::default(), &|| {}).unwrap();
+    let setup = TwinPlant(std::sync::atomic::AtomicUsize::new(0));
+    let opts = ExecOptions {
+        setup: Some(&setup),
+        ..ExecOptions::default()
+    };
+    let twin = execute(&sw, &opts, &|| {}).unwrap();
+    assert_eq!(twin.len(), 6);
+    // every run was given the user's plant
+    assert_eq!(setup.0.load(std::sync::atomic::Ordering::Relaxed), 6);
+    for (a, b) in built_in.iter().zip(&twin) {
+        let (
+            Outcome::Ok {
+                metrics: ma,
+                holds: ha,
+            },
+            Outcome::Ok {
+                metrics: mb,
+                holds: hb,
+            },
+        ) = (&a.outcome, &b.outcome)
+        else {
+            panic!("a run failed: {:?} / {:?}", a.outcome, b.outcome);
+        };
+        assert_eq!(ha, hb);
+        for (x, y) in ma.iter().zip(mb) {
+            assert!(
+                x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()),
+                "{x} vs {y}"
+            );
+        }
+    }
+    let opts = ExecOptions {
+        setup: Some(&OwnPd),
+        ..ExecOptions::default()
+    };
+    let pd = execute(&sw, &opts, &|| {}).unwrap();
+    for r in &pd {
+        match &r.outcome {
+            Outcome::Ok { holds, .. } => assert!(holds.iter().all(|h| !h)),
+            Outcome::Failed(e) => panic!("run {}: {e}", r.index),
+        }
+    }
+    // the PD does not read controller.k_c1: every run is the same (NaN: not measured, the PD
+    // has no observer)
+    let bits = |o: &Outcome| match o {
+        Outcome::Ok { metrics, .. } => metrics.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        Outcome::Failed(_) => Vec::new(),
+    };
+    let first = bits(&pd[0].outcome);
+    assert!(!first.is_empty() && pd.iter().all(|r| bits(&r.outcome) == first));
+}

@@ -123,6 +123,7 @@ pub fn run(a: SweepArgs) -> Result<(), CliError> {
         shard,
         threads: a.threads,
         trace_dir: a.keep_traces.then_some(traces.as_path()),
+        setup: None,
     };
     let manifest = Manifest::new(&sw, shard);
     let mut w = OutputWriter::create(od.path(), &manifest).map_err(CliError::failed)?;

@@ -26,12 +26,12 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::claims::ClaimsReport;
-use crate::controller;
+use crate::controller::{self, SimController};
 use crate::metrics::Metrics;
 use crate::pipeline::{self, PipelineError, Record};
 use crate::record::Trace;
 use crate::run::RunError;
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, ScenarioError};
 
 mod dist;
 mod error;
@@ -211,7 +211,7 @@ pub struct RunRecord {
 }
 
 /// How to execute a sweep.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Copy, Default)]
 pub struct ExecOptions<'a> {
     /// Run only this slice.
     pub shard: Option<Shard>,
@@ -219,7 +219,50 @@ pub struct ExecOptions<'a> {
     pub threads: Option<usize>,
     /// Write each run's time series as `run-<index>.csv` into this folder.
     pub trace_dir: Option<&'a Path>,
+    /// A library user's plant, scenario changes or controller for every run (None: each run as
+    /// drawn, with the scenario's controller).
+    pub setup: Option<&'a dyn RunSetup>,
 }
+
+impl fmt::Debug for ExecOptions<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("ExecOptions")
+            .field("shard", &self.shard)
+            .field("threads", &self.threads)
+            .field("trace_dir", &self.trace_dir)
+            .field("setup", &self.setup.map(|_| "RunSetup"))
+            .finish()
+    }
+}
+
+/// What a library user puts into every run of a sweep: a plant of their own
+/// ([`Scenario::with_plant`]), other changes to the drawn scenario, and a controller of their
+/// own. The draws, the records, the summary and the shards stay the sweep's; the user's code
+/// must be deterministic in the draw for a sweep to be reproducible and shardable.
+pub trait RunSetup: Send + Sync {
+    /// The scenario of run `draw.index`, from the drawn and validated one. The default keeps
+    /// it.
+    ///
+    /// # Errors
+    /// A scenario the run cannot use: the run is recorded as failed, naming the error.
+    fn scenario(&self, draw: &Draw, drawn: Scenario) -> Result<Scenario, ScenarioError> {
+        let _ = draw;
+        Ok(drawn)
+    }
+
+    /// The controller of a run. The default is the scenario's (`simulation.controller`).
+    ///
+    /// # Errors
+    /// A controller that cannot be built: the run is recorded as failed.
+    fn controller(&self, sc: &Scenario) -> Result<Box<dyn SimController>, ScenarioError> {
+        controller::build(sc, sc.simulation().controller)
+    }
+}
+
+/// The default setup: every run as drawn, with the scenario's controller.
+struct AsDrawn;
+
+impl RunSetup for AsDrawn {}
 
 /// Threads of the current rayon pool (what [`execute`] uses without `threads`).
 #[must_use]
@@ -288,7 +331,7 @@ pub fn execute_into(
             let recs = block
                 .par_iter()
                 .map(|&i| {
-                    let r = run_one(sweep, i, opts.trace_dir);
+                    let r = run_one(sweep, i, opts);
                     progress();
                     r
                 })
@@ -323,9 +366,10 @@ fn simulate(
     sc: &Scenario,
     index: usize,
     keep_trace: bool,
+    setup: &dyn RunSetup,
 ) -> Result<(ClaimsReport, Option<Trace>), SweepError> {
     let caught = catch_unwind(AssertUnwindSafe(|| {
-        let ctrl = controller::build(sc, sc.simulation().controller).map_err(RunError::from)?;
+        let ctrl = setup.controller(sc).map_err(RunError::from)?;
         let rec = Record {
             trace_every: keep_trace.then_some(1),
             ..Record::default()
@@ -358,20 +402,30 @@ fn simulate(
     }
 }
 
-/// Draws, builds and runs scenario `index`; an invalid draw or a failed run is a
-/// [`Outcome::Failed`] record, not an error.
+/// Draws, builds and runs scenario `index` (with the setup of `opts`); an invalid draw or a
+/// failed run is a [`Outcome::Failed`] record, not an error.
 ///
 /// # Errors
-/// Only when the time series of `trace_dir` cannot be written.
+/// Only when the time series of `opts.trace_dir` cannot be written.
 pub fn run_one(
     sweep: &Sweep,
     index: usize,
-    trace_dir: Option<&Path>,
+    opts: &ExecOptions<'_>,
 ) -> Result<RunRecord, SweepError> {
+    let setup = opts.setup.unwrap_or(&AsDrawn);
+    let trace_dir = opts.trace_dir;
     let draw = sweep.draw(index);
-    let outcome = match sweep.scenario(&draw) {
+    let drawn = sweep.scenario(&draw).and_then(|sc| {
+        setup
+            .scenario(&draw, sc)
+            .map_err(|source| SweepError::Draw {
+                index,
+                source: Boxed::new(source),
+            })
+    });
+    let outcome = match drawn {
         Err(m) => Outcome::Failed(format!("invalid draw: {m}")),
-        Ok(sc) => match simulate(&sc, index, trace_dir.is_some()) {
+        Ok(sc) => match simulate(&sc, index, trace_dir.is_some(), setup) {
             Err(e) => Outcome::Failed(e.to_string()),
             Ok((report, trace)) => {
                 if let (Some(dir), Some(tr)) = (trace_dir, trace) {
