@@ -559,3 +559,97 @@ fn run_prints_not_evaluated_for_a_claim_without_data() {
     assert!(!out.contains("[holds] tracking_e1_converges"), "{out}");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// A scenario whose `simulation.controller` is a baseline runs it through every command: `run`
+/// writes the baseline's files (the same as `--controller pid`), `check` says which controller
+/// runs, `bench` names it, `sampling-study` judges it ("not applicable" claims) and `sweep` runs
+/// it; a baseline without its table is refused by `check` with the field.
+#[test]
+fn a_scenario_that_chooses_a_baseline_runs_it_in_every_command() {
+    let out = tmp("choose-pid");
+    let text = std::fs::read_to_string(scenario("mass-spring-damper.toml"))
+        .unwrap()
+        .replace("[simulation]", "[simulation]\ncontroller = \"pid\"");
+    let file = out.join("msd-pid.toml");
+    std::fs::write(&file, &text).unwrap();
+    let run = |args: &[&str]| {
+        let o = dzctl().args(args).output().unwrap();
+        assert!(
+            o.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let f = file.to_str().unwrap();
+    let a = out.join("a");
+    let b = out.join("b");
+    let s = run(&["run", f, "--out", a.to_str().unwrap()]);
+    assert!(s.contains("(pid)") && s.contains("not applicable"), "{s}");
+    run(&[
+        "run",
+        scenario("mass-spring-damper.toml").to_str().unwrap(),
+        "--controller",
+        "pid",
+        "--out",
+        b.to_str().unwrap(),
+    ]);
+    for name in ["timeseries.csv", "result.json", "claims.json"] {
+        assert_eq!(
+            std::fs::read(a.join(name)).unwrap(),
+            std::fs::read(b.join(name)).unwrap(),
+            "{name}"
+        );
+    }
+    assert!(run(&["check", f]).contains("controller: pid"));
+    let bench = run(&["bench", f, "--repeats", "2", "--warmup", "0"]);
+    assert!(
+        bench
+            .lines()
+            .any(|l| l.contains("mass-spring-damper") && l.contains("pid")),
+        "{bench}"
+    );
+    let st = out.join("study");
+    run(&[
+        "sampling-study",
+        f,
+        "--ts",
+        "0.01,0.05",
+        "--out",
+        st.to_str().unwrap(),
+    ]);
+    let md = std::fs::read_to_string(st.join("study.md")).unwrap();
+    assert!(md.contains("not applicable"), "{md}");
+    let sweep = out.join("sweep.toml");
+    std::fs::write(
+        &sweep,
+        "name = \"pid-gain\"\nbase = \"msd-pid.toml\"\nruns = 4\nseed = 1\n\
+         [[vary]]\nfield = \"controllers.pid.k_p\"\ndist = \"uniform\"\nlow = 2.0\nhigh = 6.0\n",
+    )
+    .unwrap();
+    let sw = out.join("sw");
+    run(&[
+        "sweep",
+        sweep.to_str().unwrap(),
+        "--out",
+        sw.to_str().unwrap(),
+        "--no-plots",
+    ]);
+    let runs = std::fs::read_to_string(sw.join("runs.csv")).unwrap();
+    assert_eq!(runs.lines().count(), 5, "{runs}");
+    // every run finished: the last cell, `error`, is empty
+    assert!(runs.lines().skip(1).all(|l| l.ends_with(',')), "{runs}");
+    // the baseline's table is required
+    let no_table = out.join("no-table.toml");
+    let mut file = text.clone();
+    let start = file.find("[controllers.pid]").unwrap();
+    let end = file[start + 1..]
+        .find("\n[")
+        .map_or(file.len(), |e| start + 1 + e);
+    file.replace_range(start..end, "");
+    std::fs::write(&no_table, file).unwrap();
+    let o = dzctl().arg("check").arg(&no_table).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("simulation.controller"), "{e}");
+}
