@@ -173,6 +173,9 @@ pub struct ClaimsReport {
     pub description: String,
     /// Sample time of a sampled-data run (None: continuous).
     pub sample_time: Option<f64>,
+    /// The controller that ran (`paper`, a baseline's name, or a library user's controller's).
+    #[serde(default = "paper_name")]
+    pub controller: String,
     /// The theorems' sufficient conditions.
     pub conditions: Vec<ConditionEntry>,
     /// What the run's data can support.
@@ -195,6 +198,10 @@ impl ClaimsReport {
     pub fn count(&self, status: Status) -> usize {
         self.claims.iter().filter(|c| c.status == status).count()
     }
+}
+
+fn paper_name() -> String {
+    "paper".into()
 }
 
 /// The accumulator settings a scenario implies.
@@ -583,6 +590,7 @@ pub fn evaluate(sc: &Scenario, m: &Metrics) -> ClaimsReport {
         scenario: sc.name().to_string(),
         description: sc.description().to_string(),
         sample_time: sc.simulation().sample_time,
+        controller: paper_name(),
         conditions: conds.into_iter().map(ConditionEntry::from).collect(),
         health: RunHealth {
             work_limits: work_limits(sc),
@@ -603,6 +611,7 @@ pub fn judge(sc: &Scenario, ctrl: &dyn SimController, m: &Metrics) -> ClaimsRepo
         return report;
     }
     ClaimsReport {
+        controller: ctrl.name().to_string(),
         conditions: Vec::new(),
         claims: not_applicable(sc, ctrl.name()),
         ..report
@@ -648,39 +657,57 @@ pub fn to_markdown(r: &ClaimsReport) -> String {
             let _ = writeln!(s, "Continuous-time controller integrated with the plant.\n");
         }
     }
-    let _ = writeln!(s, "## Sufficient conditions of the theorems\n");
-    let _ = writeln!(
-        s,
-        "| condition | value | bound | verdict |\n|---|---|---|---|"
-    );
-    for c in &r.conditions {
+    let applicable = r.count(Status::NotApplicable) < r.claims.len() || r.claims.is_empty();
+    if applicable {
+        let _ = writeln!(s, "## Sufficient conditions of the theorems\n");
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} |",
-            c.statement,
-            g(c.value),
-            g(c.bound),
-            c.verdict
+            "| condition | value | bound | verdict |\n|---|---|---|---|"
+        );
+        for c in &r.conditions {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} |",
+                c.statement,
+                g(c.value),
+                g(c.bound),
+                c.verdict
+            );
+        }
+        let _ = writeln!(
+            s,
+            "\nTheorem 2's proof covers moments without input saturation only. A failed \
+             condition means the guarantee does not apply; the simulation still runs.\n"
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "The controller is `{}`: Theorems 1–2, their conditions and their claims are about \
+             the paper's controller and do not apply to it. Its step and window metrics are in \
+             `result.json`.\n",
+            r.controller
         );
     }
-    let _ = writeln!(
-        s,
-        "\nTheorem 2's proof covers moments without input saturation only. A failed condition \
-         means the guarantee does not apply; the simulation still runs.\n"
-    );
     write_health(&mut s, &r.health);
     let not_evaluated = r.count(Status::NotEvaluated);
-    let _ = writeln!(
-        s,
-        "## Claims ({} of {} hold{})\n\n| claim | measured | holds |\n|---|---|---|",
-        r.holding(),
-        r.claims.len(),
-        if not_evaluated > 0 {
-            format!(", {not_evaluated} not evaluated")
-        } else {
-            String::new()
-        }
-    );
+    let _ = if applicable {
+        writeln!(
+            s,
+            "## Claims ({} of {} hold{})\n\n| claim | measured | holds |\n|---|---|---|",
+            r.holding(),
+            r.claims.len(),
+            if not_evaluated > 0 {
+                format!(", {not_evaluated} not evaluated")
+            } else {
+                String::new()
+            }
+        )
+    } else {
+        writeln!(
+            s,
+            "## Claims (not applicable)\n\n| claim | measured | holds |\n|---|---|---|"
+        )
+    };
     for c in &r.claims {
         let _ = writeln!(
             s,
