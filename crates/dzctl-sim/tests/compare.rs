@@ -81,6 +81,13 @@ fn the_scenario_chooses_its_controller_and_its_columns() {
         ob.report.count(Status::NotApplicable),
         ob.report.claims.len()
     );
+    assert_eq!(ob.report.controller, "pid");
+    let md = std::fs::read_to_string(b.join("claims.md")).unwrap();
+    assert!(md.contains("## Claims (not applicable)"), "{md}");
+    assert!(!md.contains("Sufficient conditions"), "{md}");
+    let paper = run_into(&sc, &tmp("choose-paper"), &Options::default(), &|_| {}).unwrap();
+    let paper_md = dzctl_sim::claims::to_markdown(&paper.report);
+    assert!(paper_md.contains("## Sufficient conditions") && paper_md.contains(" of 9 hold"));
 
     let no_table = MSD.replace("[controllers.pid]", "[controllers.unused_pid]");
     if no_table != MSD {
