@@ -109,3 +109,59 @@ fn step_commands_move_only_by_the_old_leak() {
     // largest in e2, which drifts freely inside its dead zone
     assert!(w.0 <= 1e-4, "{w:?}");
 }
+
+/// Every shipped scenario (and the mass–spring–damper with each baseline) writes, through the
+/// pipeline of `dzctl run`, the very bytes of `timeseries.csv` that the code before the one run
+/// loop wrote (`tests/reference/timeseries.sha256`); every shipped scenario is listed there.
+#[test]
+fn every_shipped_scenario_writes_the_same_bytes() {
+    use dzctl_sim::controller::ControllerName;
+    use dzctl_sim::pipeline::{run_into, Options};
+    use sha2::{Digest, Sha256};
+
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let list = std::fs::read_to_string(root.join("tests/reference/timeseries.sha256")).unwrap();
+    let dir = std::env::temp_dir().join(format!("dzctl-ref-bytes-{}", std::process::id()));
+    let mut seen = Vec::new();
+    for line in list.lines().filter(|l| !l.trim().is_empty()) {
+        let (want, what) = line.split_once("  ").unwrap();
+        let mut words = what.split_whitespace();
+        let name = words.next().unwrap();
+        let controller = match (words.next(), words.next()) {
+            (Some("--controller"), Some(c)) => Some(ControllerName::parse(c).unwrap()),
+            _ => None,
+        };
+        let sc =
+            Scenario::load(&root.join("../../scenarios").join(format!("{name}.toml"))).unwrap();
+        let out = dir.join(what.replace(' ', "_"));
+        std::fs::create_dir_all(&out).unwrap();
+        let opts = Options {
+            controller,
+            figures: false,
+            claims: false,
+            ..Options::default()
+        };
+        run_into(&sc, &out, &opts, &|_| {}).unwrap();
+        let got = Sha256::digest(std::fs::read(out.join("timeseries.csv")).unwrap());
+        let got: String = got.iter().map(|b| format!("{b:02x}")).collect();
+        assert_eq!(
+            got, want,
+            "{what}: timeseries.csv differs from the reference"
+        );
+        if controller.is_none() {
+            seen.push(name.to_string());
+        }
+    }
+    let mut shipped: Vec<String> = std::fs::read_dir(root.join("../../scenarios"))
+        .unwrap()
+        .filter_map(|e| {
+            let p = e.unwrap().path();
+            (p.extension()? == "toml")
+                .then(|| p.file_stem().unwrap().to_string_lossy().into_owned())
+        })
+        .collect();
+    shipped.sort();
+    seen.sort();
+    assert_eq!(seen, shipped, "every shipped scenario has a reference hash");
+    let _ = std::fs::remove_dir_all(&dir);
+}
