@@ -50,6 +50,28 @@ pub enum RunError {
     /// The scenario's controller (`simulation.controller`) has no valid table.
     #[error("{0}")]
     Scenario(#[from] ScenarioError),
+    /// A controller declares more own signals than a row holds.
+    #[error(
+        "the {controller} controller declares {count} own signals; a run records at most {max}"
+    )]
+    TooManySignals {
+        /// The controller's name.
+        controller: &'static str,
+        /// Its number of own signals.
+        count: usize,
+        /// [`controller::MAX_OWN_SIGNALS`].
+        max: usize,
+    },
+    /// A controller's initial state does not have one value per state name.
+    #[error("the {controller} controller has {names} state names but {values} initial values")]
+    StateCount {
+        /// The controller's name.
+        controller: &'static str,
+        /// `state_names().len()`.
+        names: usize,
+        /// `initial_state().len()`.
+        values: usize,
+    },
     /// A plant state or a recorded signal became non-finite: the run diverged.
     #[error("the run diverged at t = {t}: {what} = {value} is not finite")]
     NonFinite {
@@ -326,11 +348,19 @@ fn begin<'a>(
     let plant = sc.plant();
     let k_own = ctrl.signal_names().len();
     if k_own > MAX_OWN {
-        return Err(RunError::Controller(ParamError {
-            field: "signal_names",
-            value: k_own as f64,
-            kind: dzctl_core::ParamErrorKind::NotPositive,
-        }));
+        return Err(RunError::TooManySignals {
+            controller: ctrl.name(),
+            count: k_own,
+            max: MAX_OWN,
+        });
+    }
+    let values = ctrl.initial_state().len();
+    if values != ctrl.n_states() {
+        return Err(RunError::StateCount {
+            controller: ctrl.name(),
+            names: ctrl.n_states(),
+            values,
+        });
     }
     sink.begin(&Columns::new(plant, ctrl));
     let em = Emitter {

@@ -289,3 +289,108 @@ fn a_sweep_runs_a_users_plant_and_controller() {
     let first = bits(&pd[0].outcome);
     assert!(!first.is_empty() && pd.iter().all(|r| bits(&r.outcome) == first));
 }
+
+/// A library user's controller that breaks the interface's contract is a named run error, not a
+/// panic: more own signals than a row holds, or initial values that do not match its states.
+#[test]
+fn a_users_controller_that_breaks_the_contract_is_a_named_error() {
+    use dzctl_core::{Drive, FilterPolicy, Inputs, Mode, ParamError};
+    use dzctl_sim::controller::{CoreSignals, SampledFace, SimController};
+    use dzctl_sim::run::{run_controller, RunError};
+
+    struct Broken {
+        signals: Vec<&'static str>,
+        x0: Vec<f64>,
+    }
+    impl SimController for Broken {
+        fn name(&self) -> &'static str {
+            "broken"
+        }
+        fn state_names(&self) -> &[&'static str] {
+            &["a"]
+        }
+        fn initial_state(&self) -> Vec<f64> {
+            self.x0.clone()
+        }
+        fn signal_names(&self) -> &[&'static str] {
+            &self.signals
+        }
+        fn has_reference(&self) -> bool {
+            false
+        }
+        fn has_paper_signals(&self) -> bool {
+            false
+        }
+        fn limits(&self) -> (f64, f64) {
+            (-1.0, 1.0)
+        }
+        fn parameters(&self) -> serde_json::Value {
+            serde_json::Value::Null
+        }
+        fn evaluate(
+            &self,
+            _x: &[f64],
+            _inp: &Inputs,
+            _drive: Drive,
+            dx: &mut [f64],
+            _own: &mut [f64],
+        ) -> CoreSignals {
+            dx[0] = 0.0;
+            CoreSignals {
+                u_nc: 0.0,
+                u: 0.0,
+                y_d: None,
+            }
+        }
+        fn start_bumpless(&self, _x: &mut [f64], _inp: &Inputs, _u: f64) {}
+        fn sampled(
+            &self,
+            _mode: Mode,
+            _filters: FilterPolicy,
+        ) -> Result<Box<dyn SampledFace>, ParamError> {
+            Err(ParamError {
+                field: "sampled",
+                value: 0.0,
+                kind: dzctl_core::ParamErrorKind::NotFinite,
+            })
+        }
+    }
+    let sc = msd();
+    let many = Broken {
+        signals: vec!["s"; 40],
+        x0: vec![0.0],
+    };
+    let e = run_controller(&sc, &many, &mut Trace::new(1)).unwrap_err();
+    assert!(
+        matches!(e, RunError::TooManySignals { count: 40, .. }),
+        "{e}"
+    );
+    let short = Broken {
+        signals: vec![],
+        x0: vec![],
+    };
+    let e = run_controller(&sc, &short, &mut Trace::new(1)).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            RunError::StateCount {
+                names: 1,
+                values: 0,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    // its sampled face's refusal is the run's error
+    let ok = Broken {
+        signals: vec![],
+        x0: vec![0.0],
+    };
+    let e =
+        run_controller(&sc.with_sample_time(0.01).unwrap(), &ok, &mut Trace::new(1)).unwrap_err();
+    assert!(matches!(e, RunError::Controller(_)), "{e}");
+    // and its continuous run works
+    let mut tr = Trace::new(1);
+    run_controller(&sc, &ok, &mut tr).unwrap();
+    assert_eq!(tr.names, ["t", "x1", "x2", "y", "r", "u_nc", "u", "closed"]);
+}
