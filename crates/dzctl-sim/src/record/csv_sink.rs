@@ -28,7 +28,8 @@ pub struct CsvError {
 }
 
 impl CsvSink {
-    /// Creates the file; the header is written when the run begins.
+    /// Creates the file; the header is written when the run begins ([`Sink::begin`]; rows
+    /// recorded before any `begin` are not written).
     ///
     /// # Errors
     /// The file cannot be created: a [`CsvError`] naming the path.

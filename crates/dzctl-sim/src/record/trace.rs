@@ -45,7 +45,8 @@ pub enum TraceError {
 }
 
 impl Trace {
-    /// An empty trace keeping every `every`-th row, with the columns of the run it is given to.
+    /// An empty trace keeping every `every`-th row, with the columns of the run it is given to
+    /// (a run calls [`Sink::begin`] first; rows recorded before any `begin` are not kept).
     #[must_use]
     pub fn new(every: usize) -> Self {
         Self {
