@@ -5,7 +5,7 @@
 //! Per controller: the step metrics of every command step after the closure and the window
 //! metrics over the closed loop ([`crate::performance`], python-control's definitions), the
 //! claims of Theorems 1–2 where they apply (the paper's controller) and "not applicable"
-//! otherwise ([`claims::not_applicable`]). Written by [`compare`]: `comparison.json`,
+//! otherwise ([`crate::claims::not_applicable`]). Written by [`compare`]: `comparison.json`,
 //! `comparison.md`, `comparison.csv`, overlay figures `overlay.png`/`overlay.svg` (y with r, u,
 //! the error r − y) and `NAME/timeseries.csv` for each controller. The paper controller's
 //! time series is the one `dzctl run` writes (the same run, the same columns).

@@ -1,5 +1,5 @@
 //! Recording: one [`Row`] per output time, whatever the controller; the [`Columns`] a run
-//! records ([`columns`]); sinks that keep rows in memory ([`Trace`]), stream them to CSV
+//! records; sinks that keep rows in memory ([`Trace`]), stream them to CSV
 //! ([`CsvSink`]) or reduce them ([`crate::metrics::MetricsAccumulator`]).
 //!
 //! A run first tells its sink what it will record ([`Sink::begin`] with the run's [`Columns`]),
