@@ -639,6 +639,17 @@ fn a_scenario_that_chooses_a_baseline_runs_it_in_every_command() {
     assert_eq!(runs.lines().count(), 5, "{runs}");
     // every run finished: the last cell, `error`, is empty
     assert!(runs.lines().skip(1).all(|l| l.ends_with(',')), "{runs}");
+    // the summary does not count claims that do not apply
+    let summary = std::fs::read_to_string(sw.join("summary.md")).unwrap();
+    assert!(
+        summary.contains("Not applicable: the runs' controller is `pid`"),
+        "{summary}"
+    );
+    assert!(!summary.contains("| claim | held in |"), "{summary}");
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(sw.join("sweep.json")).unwrap()).unwrap();
+    assert_eq!(manifest["controller"], "pid");
+    assert_eq!(manifest["claims_apply"], false);
     // the baseline's table is required
     let no_table = out.join("no-table.toml");
     let mut file = text.clone();

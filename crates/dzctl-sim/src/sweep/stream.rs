@@ -526,6 +526,8 @@ impl SummaryBuilder {
             runs: m.runs,
             shard: m.shard,
             runs_in_summary: self.runs,
+            controller: m.controller.clone(),
+            claims_apply: m.claims_apply,
             ok,
             failed: self.failed,
             failures_not_listed: self.failed - self.failures.len(),

@@ -196,6 +196,12 @@ pub struct Summary {
     pub parameters: Vec<NamedStats>,
     /// The metrics, over the runs that finished.
     pub metrics: Vec<NamedStats>,
+    /// The base scenario's controller.
+    #[serde(default = "paper_controller")]
+    pub controller: String,
+    /// The claims apply to it (else [`Summary::claims`] counts nothing and says so).
+    #[serde(default = "claims_apply_default")]
+    pub claims_apply: bool,
     /// How often each claim held, over the runs that finished.
     pub claims: Vec<ClaimRate>,
     /// The first failed runs, by index.
@@ -277,6 +283,14 @@ fn stats_table(s: &mut String, title: &str, rows: &[NamedStats]) {
     let _ = writeln!(s);
 }
 
+fn paper_controller() -> String {
+    "paper".into()
+}
+
+fn claims_apply_default() -> bool {
+    true
+}
+
 /// The summary as Markdown.
 #[must_use]
 pub fn to_markdown(sm: &Summary) -> String {
@@ -302,11 +316,22 @@ pub fn to_markdown(sm: &Summary) -> String {
         "Quantiles interpolate linearly between order statistics (type 7); std is the sample \
          standard deviation. Metrics are over the runs that finished.\n"
     );
-    let _ = writeln!(
-        s,
-        "## Claims\n\n| claim | held in | fraction |\n|---|---:|---:|"
-    );
-    for c in &sm.claims {
+    if !sm.claims_apply {
+        let _ = writeln!(
+            s,
+            "## Claims\n\nNot applicable: the runs' controller is `{}`, and the claims of \
+             Theorems 1–2 are about the paper's controller (their `holds_*` cells in `runs.csv` \
+             are 0). The metrics of the paper's observer and adaptation (e1, x̄1, θ̂, x1 − y_d) \
+             are not measured with it: NaN, counted as non-finite below.\n",
+            sm.controller
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "## Claims\n\n| claim | held in | fraction |\n|---|---:|---:|"
+        );
+    }
+    for c in sm.claims.iter().filter(|_| sm.claims_apply) {
         let _ = writeln!(
             s,
             "| `{}` | {} of {} | {} |",

@@ -52,8 +52,23 @@ pub struct Manifest {
     pub metrics: Vec<String>,
     /// Claims (`holds_<id>` columns of `runs.csv`).
     pub claims: Vec<String>,
+    /// The base scenario's controller (`simulation.controller`).
+    #[serde(default = "paper_controller")]
+    pub controller: String,
+    /// The claims of Theorems 1–2 apply to that controller (it has the paper's signals); when
+    /// not, every `holds_<id>` cell is 0 and the summary says "not applicable".
+    #[serde(default = "claims_apply_default")]
+    pub claims_apply: bool,
     /// Version of dzctl-sim that ran it.
     pub version: String,
+}
+
+fn paper_controller() -> String {
+    "paper".into()
+}
+
+fn claims_apply_default() -> bool {
+    true
 }
 
 impl Manifest {
@@ -72,6 +87,9 @@ impl Manifest {
             fields: sweep.fields(),
             metrics: METRICS.iter().map(|d| d.name.to_string()).collect(),
             claims: sweep.claim_ids.clone(),
+            controller: sweep.base.simulation().controller.as_str().to_string(),
+            claims_apply: crate::controller::build(&sweep.base, sweep.base.simulation().controller)
+                .is_ok_and(|c| c.has_paper_signals()),
             version: env!("CARGO_PKG_VERSION").to_string(),
         }
     }
