@@ -153,26 +153,26 @@ impl LoopOde<'_> {
         (t, t.clamp(self.t_lo, self.t_hi))
     }
 
-    /// The common signals and r at (t, y), the inputs at `t` and the plant's known terms at
-    /// `tp`; the own signals go to `own`, the controller's derivative to `dc`.
-    fn eval(
-        &self,
-        t: f64,
-        tp: f64,
-        y: &[f64],
-        dc: &mut [f64],
-        own: &mut [f64],
-    ) -> (CoreSignals, f64) {
-        let r = self.cmd.eval(t);
+    /// The controller's inputs at (t, y), the command at `min(t, b⁻)` and the known terms at
+    /// the plant's time, and that time.
+    fn inputs(&self, t: f64, y: &[f64]) -> (Inputs, f64) {
+        let (t, tp) = self.times(t);
         let inputs = Inputs {
             x1: y[0],
-            r,
+            r: self.cmd.eval(t),
             known: self.plant.known(tp, &y[..self.n]),
         };
+        (inputs, tp)
+    }
+
+    /// The common signals and r at (t, y); the own signals go to `own`, the controller's
+    /// derivative to `dc`.
+    fn eval(&self, t: f64, y: &[f64], dc: &mut [f64], own: &mut [f64]) -> (CoreSignals, f64) {
+        let (inputs, _) = self.inputs(t, y);
         let core = self
             .ctrl
             .evaluate(&y[self.n..self.n + self.nc], &inputs, self.drive, dc, own);
-        (core, r)
+        (core, inputs.r)
     }
 }
 
@@ -183,13 +183,8 @@ impl OdeSystem for LoopOde<'_> {
 
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
         // inside the segment for a plant that jumps at its ends (identity otherwise)
-        let (t, tp) = self.times(t);
+        let (inputs, tp) = self.inputs(t, y);
         let (plant_dy, ctrl_dy) = dy.split_at_mut(self.n);
-        let inputs = Inputs {
-            x1: y[0],
-            r: self.cmd.eval(t),
-            known: self.plant.known(tp, &y[..self.n]),
-        };
         let u = self
             .ctrl
             .derivative(&y[self.n..self.n + self.nc], &inputs, self.drive, ctrl_dy);
@@ -474,8 +469,7 @@ fn run_continuous_chunked(
         let mut stats = SegmentStats::default();
         // rows at the segment's start
         while wants_rows && gi < grid.len() && grid.at(gi) <= a + snap && in_segment(grid.at(gi)) {
-            let (t, tp) = ode.times(a);
-            let (core, r) = ode.eval(t, tp, &y, &mut dc, &mut own);
+            let (core, r) = ode.eval(a, &y, &mut dc, &mut own);
             let row = RowIn {
                 t: a,
                 x: &y[..n],
@@ -507,8 +501,7 @@ fn run_continuous_chunked(
                 let mut bad = None;
                 let mut rows = 0usize;
                 let s = integrate_segment(&ode, &opts, t0, t1, &mut y, &times, |t, yy| {
-                    let (te, tp) = ode.times(t);
-                    let (core, r) = ode.eval(te, tp, yy, &mut dc, &mut own);
+                    let (core, r) = ode.eval(t, yy, &mut dc, &mut own);
                     let row = RowIn {
                         t,
                         x: &yy[..n],

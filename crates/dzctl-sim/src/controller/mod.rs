@@ -198,6 +198,15 @@ impl<L: Law<N> + 'static, const N: usize> Baseline<L, N> {
     pub fn params(&self) -> &L::Params {
         &self.params
     }
+
+    /// The law at one instant: the states' derivative into `dx`, the signals returned.
+    fn law(&self, x: &[f64], inp: &Inputs, drive: Drive, dx: &mut [f64]) -> L::Signals {
+        let mut xs = [0.0; N];
+        xs.copy_from_slice(&x[..N]);
+        let (d, s) = L::evaluate(&self.params, &xs, inp, drive);
+        dx[..N].copy_from_slice(&d);
+        s
+    }
 }
 
 /// Splits a law's signal values into the core and the own ones.
@@ -258,18 +267,11 @@ where
         dx: &mut [f64],
         own: &mut [f64],
     ) -> CoreSignals {
-        let mut xs = [0.0; N];
-        xs.copy_from_slice(&x[..N]);
-        let (d, s) = L::evaluate(&self.params, &xs, inp, drive);
-        dx[..N].copy_from_slice(&d);
+        let s = self.law(x, inp, drive, dx);
         split_signals(&s, self.y_d_index, own)
     }
     fn derivative(&self, x: &[f64], inp: &Inputs, drive: Drive, dx: &mut [f64]) -> f64 {
-        let mut xs = [0.0; N];
-        xs.copy_from_slice(&x[..N]);
-        let (d, s) = L::evaluate(&self.params, &xs, inp, drive);
-        dx[..N].copy_from_slice(&d);
-        s.u()
+        self.law(x, inp, drive, dx).u()
     }
     fn start_bumpless(&self, x: &mut [f64], inp: &Inputs, u: f64) {
         let mut xs = [0.0; N];

@@ -121,6 +121,18 @@ impl PaperController {
     }
 }
 
+impl PaperController {
+    /// Observer and controller at one instant (`LoopState::evaluate`, eqs. 7, 48, 54, 58–85):
+    /// the states' derivative into `dx`, the signals returned.
+    fn law(&self, x: &[f64], inp: &Inputs, drive: Drive, dx: &mut [f64]) -> Signals {
+        let mut a = [0.0; N_STATES];
+        a.copy_from_slice(&x[..N_STATES]);
+        let (d, s) = LoopState::from_array(&a).evaluate(&self.params, inp, drive);
+        dx[..N_STATES].copy_from_slice(&d.to_array());
+        s
+    }
+}
+
 impl SimController for PaperController {
     fn name(&self) -> &'static str {
         "paper"
@@ -163,19 +175,12 @@ impl SimController for PaperController {
         dx: &mut [f64],
         own: &mut [f64],
     ) -> CoreSignals {
-        let mut a = [0.0; N_STATES];
-        a.copy_from_slice(&x[..N_STATES]);
-        let (d, s) = LoopState::from_array(&a).evaluate(&self.params, inp, drive);
-        dx[..N_STATES].copy_from_slice(&d.to_array());
+        let s = self.law(x, inp, drive, dx);
         write_own(&s, own);
         core(&s)
     }
     fn derivative(&self, x: &[f64], inp: &Inputs, drive: Drive, dx: &mut [f64]) -> f64 {
-        let mut a = [0.0; N_STATES];
-        a.copy_from_slice(&x[..N_STATES]);
-        let (d, s) = LoopState::from_array(&a).evaluate(&self.params, inp, drive);
-        dx[..N_STATES].copy_from_slice(&d.to_array());
-        s.u
+        self.law(x, inp, drive, dx).u
     }
     fn start_bumpless(&self, x: &mut [f64], inp: &Inputs, _u: f64) {
         let mut a = [0.0; N_STATES];
