@@ -10,7 +10,6 @@ use std::ops::Deref;
 use std::path::PathBuf;
 
 use crate::outdir::OutDirError;
-use crate::run::RunError;
 use crate::scenario::ScenarioError;
 
 /// Why a dotted field path (`plant.a_cbi`, `observer.theta_hat0[1]`) of a sweep cannot be
@@ -276,7 +275,7 @@ pub enum SweepError {
         /// The run index.
         index: usize,
         /// The run's error.
-        source: RunError,
+        source: Boxed<crate::pipeline::PipelineError>,
     },
     /// A run panicked (a bug; the sweep goes on).
     #[error("run panicked: {message}")]

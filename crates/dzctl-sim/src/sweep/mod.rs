@@ -369,25 +369,21 @@ fn simulate(
     setup: &dyn RunSetup,
 ) -> Result<(ClaimsReport, Option<Trace>), SweepError> {
     let caught = catch_unwind(AssertUnwindSafe(|| {
-        let ctrl = setup.controller(sc).map_err(RunError::from)?;
+        let ctrl = setup
+            .controller(sc)
+            .map_err(|e| PipelineError::Run(RunError::from(e)))?;
         let rec = Record {
             trace_every: keep_trace.then_some(1),
             ..Record::default()
         };
-        // no CSV is streamed, so a run error is the only one
-        match pipeline::simulate(sc, ctrl.as_ref(), rec) {
-            Ok(s) => Ok((s.report, s.trace)),
-            Err(PipelineError::Run(e)) => Err(e),
-            Err(e) => Err(RunError::Scenario(crate::scenario::ScenarioError {
-                file: None,
-                field: "simulation".into(),
-                message: e.to_string(),
-            })),
-        }
+        pipeline::simulate(sc, ctrl.as_ref(), rec).map(|s| (s.report, s.trace))
     }));
     match caught {
         Ok(Ok(r)) => Ok(r),
-        Ok(Err(source)) => Err(SweepError::Run { index, source }),
+        Ok(Err(e)) => Err(SweepError::Run {
+            index,
+            source: Boxed::new(e),
+        }),
         Err(p) => {
             let msg = p
                 .downcast_ref::<&str>()
