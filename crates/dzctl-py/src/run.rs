@@ -319,8 +319,9 @@ pub fn run(
         controller: controller_name(py, controller)?,
         ..Options::default()
     };
-    let sc = scenario_for(&input::scenario(scenario)?, &opts).map_err(|e| pipeline_err(py, &e))?;
-    Run::new(py, sc)
+    let given = input::scenario(scenario)?;
+    let sc = scenario_for(&given, &opts).map_err(|e| pipeline_err(py, &e))?;
+    Run::new(py, sc.into_owned())
 }
 
 /// Validates a scenario and returns the theorems' sufficient conditions, as `dzctl check`

@@ -25,6 +25,7 @@
 //! # Ok(()) }
 //! ```
 
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
 use dzctl_plot::{render_figure, PlotError};
@@ -226,13 +227,16 @@ pub fn simulate(
 ///
 /// # Errors
 /// The scenario refuses the sample time or the controller.
-pub fn scenario_for(sc: &Scenario, opts: &Options) -> Result<Scenario, PipelineError> {
+pub fn scenario_for<'a>(
+    sc: &'a Scenario,
+    opts: &Options,
+) -> Result<Cow<'a, Scenario>, PipelineError> {
     let mut sc = match opts.sample_time {
-        Some(ts) => sc.with_sample_time(ts).map_err(PipelineError::SampleTime)?,
-        None => sc.clone(),
+        Some(ts) => Cow::Owned(sc.with_sample_time(ts).map_err(PipelineError::SampleTime)?),
+        None => Cow::Borrowed(sc),
     };
     if let Some(c) = opts.controller {
-        sc = sc.with_controller(c).map_err(PipelineError::Controller)?;
+        sc = Cow::Owned(sc.with_controller(c).map_err(PipelineError::Controller)?);
     }
     Ok(sc)
 }
