@@ -89,15 +89,6 @@ fn the_scenario_chooses_its_controller_and_its_columns() {
     let paper_md = dzctl_sim::claims::to_markdown(&paper.report);
     assert!(paper_md.contains("## Sufficient conditions") && paper_md.contains(" of 9 hold"));
 
-    let no_table = MSD.replace("[controllers.pid]", "[controllers.unused_pid]");
-    if no_table != MSD {
-        let text = no_table.replace("[simulation]", "[simulation]\ncontroller = \"pid\"");
-        let e = Scenario::from_toml_str(&text).unwrap_err();
-        assert!(
-            e.field.starts_with("controllers") || e.field == "simulation.controller",
-            "{e}"
-        );
-    }
     let mut file = Scenario::from_toml_str(MSD).unwrap().file().clone();
     file.controllers.pid = None;
     file.simulation.controller = ControllerName::Pid;
