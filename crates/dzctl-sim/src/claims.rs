@@ -71,8 +71,9 @@ pub struct RunHealth {
     pub faulty_rows: usize,
     /// Rows with a non-finite value.
     pub nonfinite_rows: usize,
-    /// Rows where −f_1a fell below its floor in the division of eq. (67).
-    pub f1a_clamped_rows: usize,
+    /// Rows where −f_1a fell below its floor in the division of eq. (67); `None` (`null`) for
+    /// a controller without the paper's signals, where it is not measured.
+    pub f1a_clamped_rows: Option<usize>,
     /// Windows of the claims that hold no data, in words.
     pub empty_windows: Vec<String>,
     /// Work limits the run hit, in words (e.g. the sampled controller's sub-step cap).
@@ -86,7 +87,7 @@ impl RunHealth {
     pub fn is_clean(&self) -> bool {
         self.faulty_samples == 0
             && self.nonfinite_rows == 0
-            && self.f1a_clamped_rows == 0
+            && self.f1a_clamped_rows.unwrap_or(0) == 0
             && self.empty_windows.is_empty()
             && self.work_limits.is_empty()
     }
@@ -233,7 +234,7 @@ pub fn health(m: &Metrics) -> RunHealth {
         faulty_samples: m.faulty_samples,
         faulty_rows: m.faulty_rows,
         nonfinite_rows: m.nonfinite_rows,
-        f1a_clamped_rows: m.f1a_clamped_rows,
+        f1a_clamped_rows: Some(m.f1a_clamped_rows),
         empty_windows,
         work_limits: Vec::new(),
     }
@@ -612,6 +613,10 @@ pub fn judge(sc: &Scenario, ctrl: &dyn SimController, m: &Metrics) -> ClaimsRepo
     }
     ClaimsReport {
         controller: ctrl.name().to_string(),
+        health: RunHealth {
+            f1a_clamped_rows: None,
+            ..report.health
+        },
         conditions: Vec::new(),
         claims: not_applicable(sc, ctrl.name()),
         ..report
@@ -749,7 +754,12 @@ fn write_health(s: &mut String, h: &RunHealth) {
         "| check | value |\n|---|---|\n| rows recorded | {} |\n| faulty controller samples (input held or fallback) | {} |\n\
          | rows at faulty samples (left out of every claim) | {} |\n| rows with a non-finite value | {} |\n\
          | rows with −f_1a below its floor | {} |",
-        h.rows, h.faulty_samples, h.faulty_rows, h.nonfinite_rows, h.f1a_clamped_rows
+        h.rows,
+        h.faulty_samples,
+        h.faulty_rows,
+        h.nonfinite_rows,
+        h.f1a_clamped_rows
+            .map_or_else(|| "not measured (the paper's guard)".into(), |n| n.to_string())
     );
     if h.is_clean() {
         let _ = writeln!(
@@ -768,11 +778,10 @@ fn write_health(s: &mut String, h: &RunHealth) {
                 h.faulty_samples
             );
         }
-        if h.f1a_clamped_rows > 0 {
+        if let Some(n) = h.f1a_clamped_rows.filter(|n| *n > 0) {
             let _ = writeln!(
                 s,
-                "- −f_1a fell below its floor in {} row(s): the law divided by the floor",
-                h.f1a_clamped_rows
+                "- −f_1a fell below its floor in {n} row(s): the law divided by the floor"
             );
         }
         for w in h.empty_windows.iter().chain(&h.work_limits) {

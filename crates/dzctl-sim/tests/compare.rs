@@ -85,9 +85,13 @@ fn the_scenario_chooses_its_controller_and_its_columns() {
     let md = std::fs::read_to_string(b.join("claims.md")).unwrap();
     assert!(md.contains("## Claims (not applicable)"), "{md}");
     assert!(!md.contains("Sufficient conditions"), "{md}");
+    // the paper's guard of −f_1a is not measured for a baseline: no count of 0 stands for it
+    assert_eq!(ob.report.health.f1a_clamped_rows, None);
+    assert!(md.contains("not measured (the paper's guard)"), "{md}");
     let paper = run_into(&sc, &tmp("choose-paper"), &Options::default(), &|_| {}).unwrap();
     let paper_md = dzctl_sim::claims::to_markdown(&paper.report);
     assert!(paper_md.contains("## Sufficient conditions") && paper_md.contains(" of 9 hold"));
+    assert_eq!(paper.report.health.f1a_clamped_rows, Some(0));
 
     let mut file = Scenario::from_toml_str(MSD).unwrap().file().clone();
     file.controllers.pid = None;
